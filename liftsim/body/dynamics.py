@@ -15,6 +15,7 @@ expressed in the world frame (x forward, y left, z up).
 from __future__ import annotations
 
 import functools
+import hashlib
 from collections.abc import Sequence
 
 import casadi as ca
@@ -69,6 +70,29 @@ class Dynamics:
         grip = model.frames[model.getFrameId(grip_frame)]
         self.grip_joint = int(grip.parentJoint)
         self.grip_point = np.array(grip.placement.translation)
+
+    @functools.cached_property
+    def fingerprint(self) -> str:
+        """A hash of the body's numbers: joint placements, inertias, frames, limits.
+
+        Equal fingerprints mean equal dynamics expressions, which is what lets a
+        built problem be stored and reused (:mod:`liftsim.ocp.kernel_store`).
+        """
+        m = self.model
+        digest = hashlib.sha256()
+        parts = [np.asarray(self.parents, dtype=float)]
+        for i in range(m.njoints):
+            inertia = m.inertias[i]
+            parts += [m.jointPlacements[i].homogeneous, np.atleast_1d(inertia.mass),
+                      inertia.lever, inertia.inertia]
+        for frame in m.frames:
+            digest.update(f"{frame.name}:{int(frame.parentJoint)}".encode())
+            parts.append(frame.placement.homogeneous)
+        parts += [m.lowerPositionLimit, m.upperPositionLimit, m.velocityLimit]
+        for part in parts:
+            digest.update(np.ascontiguousarray(part, dtype=np.float64).tobytes())
+        digest.update(f"{self.grip_frame}|{','.join(self.point_frames)}".encode())
+        return digest.hexdigest()
 
     # -- the walk -----------------------------------------------------------------
     def _forward(self, q: ca.SX, v: ca.SX, a: ca.SX, base_acc: ca.SX) -> dict:

@@ -39,6 +39,7 @@ from liftsim.analysis.balance import _feet, support
 from liftsim.body.dynamics import Dynamics
 from liftsim.body.model import GRAVITY
 from liftsim.body.strength import strength_expressions
+from liftsim.ocp import kernel_store
 from liftsim.ocp.motion import advance
 from liftsim.ocp.oracle import NlpDerivatives, nlp_oracle, place_blocks
 from liftsim.ocp.rules import INF, RULES, Group, Stage, Structure, Variable
@@ -225,47 +226,77 @@ class StageProblem:
                 + par["jerk_change_weight"] * change)
 
     def _kernels(self) -> None:
-        """The stage and last-node functions and their exact derivatives, as SX."""
+        """The stage and last-node functions and their exact derivatives, as SX.
+
+        The rows' metadata (groups, rule variables, probe names) comes from the
+        stage expressions, which are cheap; the functions, whose construction is
+        most of a build, come from :mod:`liftsim.ocp.kernel_store` when this
+        shape and body were built before.
+        """
+        self.key = kernel_store.problem_key(self.dynamics.fingerprint, self.structure)
+        names = tuple(f"{key}{part}" for key in ("stage", "last")
+                      for part in ("", "_jac", "_hess", "_probes"))
+        stored = kernel_store.load(self.key, names)
         self.kernel = {}
         for terminal in (False, True):
             d = self._stage(terminal)
-            weight = d["probes"].pop("_weight")
             key = "last" if terminal else "stage"
-            z = ca.vertcat(d["x"], d["u"])
-            p, rows, obj = d["p"], d["rows"], d["objective"]
-            outs = [obj] + ([d["next"]] if not terminal else []) + [rows]
-            names = ["objective"] + (["next"] if not terminal else []) + ["rows"]
-            value = ca.Function(key, [z, p, weight], outs, ["z", "p", "weight"], names,
-                                {"cse": True})
-            sigma = ca.SX.sym("sigma")
-            lam_rows = ca.SX.sym("lam_rows", rows.numel())
-            lag = sigma * obj + ca.dot(lam_rows, rows)
-            jac_outs = [ca.gradient(obj, z), ca.jacobian(rows, z)]
-            lam_in = [sigma, lam_rows]
-            if not terminal:
-                lam_next = ca.SX.sym("lam_next", d["next"].numel())
-                lag = lag + ca.dot(lam_next, d["next"])
-                jac_outs.insert(1, ca.jacobian(d["next"], z))
-                lam_in.insert(1, lam_next)
-            jac = ca.Function(key + "_jac", [z, p, weight], jac_outs, {"cse": True})
-            hess = ca.Function(key + "_hess", [z, p, weight, *lam_in],
-                               [ca.triu(ca.hessian(lag, z)[0])], {"cse": True})
-            probes = ca.Function(key + "_probes", [z, p],
-                                 [ca.vertcat(*[ca.vec(v) for v in d["probes"].values()])]
-                                 if d["probes"] else [ca.SX(0, 1)])
-            self.kernel[key] = {"value": value, "jac": jac, "hess": hess, "probes": probes,
+            if stored is None:
+                funcs = self._functions(key, d)
+            else:
+                d["probes"].pop("_weight")
+                funcs = {part: stored[key + suffix] for part, suffix in
+                         (("value", ""), ("jac", "_jac"), ("hess", "_hess"),
+                          ("probes", "_probes"))}
+            rows = d["rows"]
+            self.kernel[key] = {**funcs,
                                 "probe_names": list(d["probes"]),
                                 "probe_sizes": [int(ca.vec(v).numel())
                                                 for v in d["probes"].values()],
                                 "groups": d["groups"], "states": d["states"],
                                 "controls": d["controls"], "nx": d["x"].numel(),
                                 "nu": d["u"].numel(), "nc": rows.numel()}
+        if stored is None:
+            kernel_store.save(self.key, {f"{key}{suffix}": self.kernel[key][part]
+                                         for key in ("stage", "last")
+                                         for part, suffix in (("value", ""), ("jac", "_jac"),
+                                                              ("hess", "_hess"),
+                                                              ("probes", "_probes"))})
         k, last = self.kernel["stage"], self.kernel["last"]
         if k["nx"] != last["nx"]:
             raise AssertionError("stage and last node disagree on the state")
         self.layout = _Layout(k["nx"], k["nu"], last["nu"], k["nc"], last["nc"], self.n)
         self.groups = tuple(k["groups"])
         self.last_groups = tuple(last["groups"])
+
+    @staticmethod
+    def _functions(key: str, d: dict) -> dict[str, ca.Function]:
+        """The value, Jacobian, Lagrangian-Hessian and probe functions of one stage."""
+        terminal = key == "last"
+        weight = d["probes"].pop("_weight")
+        z = ca.vertcat(d["x"], d["u"])
+        p, rows, obj = d["p"], d["rows"], d["objective"]
+        outs = [obj] + ([d["next"]] if not terminal else []) + [rows]
+        names = ["objective"] + (["next"] if not terminal else []) + ["rows"]
+        value = ca.Function(key, [z, p, weight], outs, ["z", "p", "weight"], names,
+                            {"cse": True})
+        sigma = ca.SX.sym("sigma")
+        lam_rows = ca.SX.sym("lam_rows", rows.numel())
+        lag = sigma * obj + ca.dot(lam_rows, rows)
+        jac_outs = [ca.gradient(obj, z), ca.jacobian(rows, z)]
+        lam_in = [sigma, lam_rows]
+        if not terminal:
+            lam_next = ca.SX.sym("lam_next", d["next"].numel())
+            lag = lag + ca.dot(lam_next, d["next"])
+            jac_outs.insert(1, ca.jacobian(d["next"], z))
+            lam_in.insert(1, lam_next)
+        jac = ca.Function(key + "_jac", [z, p, weight], jac_outs, {"cse": True})
+        hess = ca.Function(key + "_hess", [z, p, weight, *lam_in],
+                           [ca.triu(ca.hessian(lag, z)[0])], {"cse": True})
+        probes = ca.Function(key + "_probes", [z, p],
+                             [ca.vertcat(*[ca.vec(v) for v in d["probes"].values()])]
+                             if d["probes"] else [ca.SX(0, 1)])
+        return {"value": value, "jac": jac, "hess": hess, "probes": probes}
 
     # -- the NLP ----------------------------------------------------------------------
     def _split(self, w: ca.MX) -> tuple[ca.MX, ca.MX, ca.MX]:
@@ -323,13 +354,8 @@ class StageProblem:
         self._solvers: dict = {}
 
     def fingerprint(self) -> str:
-        """A hash of the kernels and the layout: equal hashes mean equal NLPs."""
-        digest = hashlib.sha256(b"stage-problem-1")
-        for key in ("stage", "last"):
-            for part in ("value", "jac", "hess"):
-                digest.update(self.kernel[key][part].serialize().encode())
-        digest.update(repr(self.layout).encode())
-        return digest.hexdigest()
+        """A hash of what the NLP depends on (code, body, shape): equal hashes, equal NLPs."""
+        return hashlib.sha256(f"stage-problem-2:{self.key}:{self.layout!r}".encode()).hexdigest()
 
     @functools.cached_property
     def _fingerprint(self) -> str:

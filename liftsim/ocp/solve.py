@@ -231,6 +231,9 @@ class _Solver:
         self.subject, self.task, self.options = subject, task, options
         self.q0, self.q1, self.params, self.progress = q0, q1, params, progress
         self.stats: list[StageStats] = []
+        #: seconds spent building problems and solvers, and what the next stage owes
+        self.build_time = 0.0
+        self._unclaimed_build = 0.0
         self.deadline = (None if options.time_limit is None
                          else _time.perf_counter() + options.time_limit)
         lo, hi = subject.rom_rad()
@@ -242,6 +245,17 @@ class _Solver:
         c = options.constraints
         self.use = {"range_of_motion": c.range_of_motion, "velocity": c.velocity,
                     "acceleration": c.acceleration, "jerk": c.jerk}
+
+    def problem(self, dynamics: Dynamics, structure: Structure) -> StageProblem:
+        """The problem of ``structure``, its build time counted (0 when built before)."""
+        start = _time.perf_counter()
+        problem = problem_for(dynamics, structure)
+        self._count_build(_time.perf_counter() - start)
+        return problem
+
+    def _count_build(self, seconds: float) -> None:
+        self.build_time += seconds
+        self._unclaimed_build += seconds
 
     def out_of_time(self) -> bool:
         return self.deadline is not None and _time.perf_counter() > self.deadline
@@ -280,8 +294,11 @@ class _Solver:
         multipliers = isinstance(warm, tuple) and solver_name == "ipopt"
         opts = solver_options(self.options, solver_name, warm=warm is not False,
                               callback=callback, time_limit=left, multipliers=multipliers)
+        start = _time.perf_counter()
         solver = problem.solver(solver_name, opts) if callback is None else ca.nlpsol(
             "lift", solver_name, problem.oracle(solver_name), opts)
+        self._count_build(_time.perf_counter() - start)
+        build, self._unclaimed_build = self._unclaimed_build, 0.0
         args = {"x0": np.clip(w0, lbx, ubx), "p": self.params, "lbx": lbx, "ubx": ubx,
                 "lbg": lbg, "ubg": ubg}
         if multipliers:
@@ -296,7 +313,7 @@ class _Solver:
             status, message = "solver_error", message + " (but constraints violated)"
         stats = StageStats(name=name, return_status=message, status=status,
                            iterations=int(raw.get("iter_count", -1)), solve_time_s=elapsed,
-                           build_time_s=problem.build_time, objective=float(sol["f"]),
+                           build_time_s=build, objective=float(sol["f"]),
                            variables=problem.nw, constraints=problem.ng)
         self.stats.append(stats)
         if self.progress is not None:
@@ -354,13 +371,13 @@ def _warm_stages(run: _Solver, dynamics: Dynamics, guess: Solution) -> _Stage:
     o, t, s = run.options, run.task, run.subject
     previous = getattr(guess, "_warm_start", None)
     if previous is not None:
-        problem = problem_for(dynamics, previous.structure)
+        problem = run.problem(dynamics, previous.structure)
         same = (previous.structure == _structure(o, t, s, previous.structure.layout_form)
                 and guess.time[-1] == t.duration)
         if same and previous.w.size == problem.nw:
             return run.run("warm", problem, previous.w, previous.schedule,
                            warm=(previous.lam_g, previous.lam_x), solver="ipopt")
-    problem = problem_for(dynamics, _structure(o, t, s, "modes"))
+    problem = run.problem(dynamics, _structure(o, t, s, "modes"))
     w = problem.pack(*_motion_of(guess, o.intervals, t.duration), run.params)
     schedule = sched.from_values(sched.alternatives(problem, w, run.params))
     stage = run.run("warm", problem, w, schedule, warm=True)
@@ -385,14 +402,14 @@ def _cold_stages(run: _Solver, dynamics: Dynamics) -> _Stage:
     _, q, qd, qdd, jerk = minimum_jerk(run.q0, run.q1, t.duration, o.intervals)
     cons = o.constraints
     if not (o.continuation and cons.continuation_needed):
-        problem = problem_for(dynamics, _structure(o, t, s, "disjunction"))
+        problem = run.problem(dynamics, _structure(o, t, s, "disjunction"))
         return run.run("full", problem, problem.pack(q, qd, qdd, jerk, run.params), None)
-    modes = problem_for(dynamics, _structure(o, t, s, "modes"))
+    modes = run.problem(dynamics, _structure(o, t, s, "modes"))
     smooth = run.run("smooth", modes, modes.pack(q, qd, qdd, jerk, run.params),
                      sched.in_front_of_knee(modes) if cons.box_knee else {})
     if not smooth.success or run.out_of_time():
         return smooth
-    full = problem_for(dynamics, _structure(o, t, s, "disjunction"))
+    full = run.problem(dynamics, _structure(o, t, s, "disjunction"))
     m = modes.unpack(smooth.w)
     return run.run("full", full, full.pack(m["q"], m["qd"], m["qdd"], m["jerk"], run.params),
                    None)
@@ -442,7 +459,8 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     effort = problem.effort(w, params)
     solution = assemble(subject=subject, task=task, options=options, dynamics=dynamics,
                         X=X, U=nodes["jerk"].T, stages=run.stats,
-                        violations=_violations(result, params), build_time=build_time,
+                        violations=_violations(result, params),
+                        build_time=build_time + run.build_time,
                         effort=effort,
                         sensitivity=sensitivity(problem, w, params, result.lam_g, result.lam_x,
                                                 result.lbg, result.ubg))
