@@ -68,6 +68,7 @@ import subprocess
 import sys
 import tarfile
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -104,7 +105,7 @@ task = sc.task
 if spec.get("neighbour"):
     task = replace(task, load=task.load * 1.1)
 t0 = time.perf_counter()
-guess = None
+guess = "library" if spec.get("library") else None
 if spec.get("warm"):
     guess = solve(sc.subject, task, opts)
     task = replace(task, load=task.load * 1.1)
@@ -155,6 +156,19 @@ def line(case: str, label: str, n: int, r: dict) -> str:
             f"{r['effort']:9.4f}  {stages}")
 
 
+def process_wall(scenario: str, *extra: str, repeat: int = 3) -> float:
+    """Median wall time of a whole ``liftsim solve`` process (warm kernel cache) [s]."""
+    times = []
+    with tempfile.TemporaryDirectory(prefix="bench-process-") as out:
+        cmd = [sys.executable, "-m", "liftsim", "solve", scenario, "--out", out, "-q", *extra]
+        subprocess.run(cmd, cwd=ROOT, capture_output=True, check=False)  # fills the cache
+        for _ in range(repeat):
+            start = time.perf_counter()
+            subprocess.run(cmd, cwd=ROOT, capture_output=True, check=False)
+            times.append(time.perf_counter() - start)
+    return sorted(times)[len(times) // 2]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -178,8 +192,18 @@ def main() -> None:
                         rows.append(("today", run(base, {**spec, "solver": "ipopt"})))
                     rows.append(("new fatrop", run(ROOT, {**spec, "solver": "fatrop"})))
                     rows.append(("new ipopt", run(ROOT, {**spec, "solver": "ipopt"})))
+                    if kind == "defaults":
+                        rows.append(("new library", run(ROOT, {**spec, "library": True})))
                     for label, r in rows:
                         print(line(case, label, n, r), flush=True)
+                    cold, lib = dict(rows).get("new fatrop", {}), dict(rows).get("new library")
+                    if lib and "error" not in lib and "error" not in cold:
+                        flag = ("  LIBRARY START LANDED IN A WORSE LOCAL OPTIMUM"
+                                if lib["criterion"] > cold["criterion"] * (1 + 1e-4) else "")
+                        print(f"{'':<22s}library start vs cold: {lib['iterations']} vs "
+                              f"{cold['iterations']} iterations, criterion "
+                              f"{lib['criterion'] / cold['criterion'] - 1:+.2%}{flag}",
+                              flush=True)
                     ok = [r for _, r in rows if "error" not in r]
                     if base is not None and len(ok) == len(rows) and "today" == rows[0][0]:
                         today, new = rows[0][1], rows[1][1]
@@ -196,6 +220,10 @@ def main() -> None:
                             if warm["criterion"] > cold_n["criterion"] * (1 + 1e-4) else "")
                     print(f"{'':<22s}cold of that task: {cold_n['iterations']} iterations, "
                           f"criterion {cold_n['criterion']:.6f}{flag}", flush=True)
+    scenario = SCENARIOS["table"]
+    print(f"whole `liftsim solve {scenario}` process, warm cache (median of 3): "
+          f"cold start {process_wall(scenario):.2f} s, library start "
+          f"{process_wall(scenario, '--warm-start', 'library'):.2f} s", flush=True)
 
 
 if __name__ == "__main__":

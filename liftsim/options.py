@@ -132,6 +132,10 @@ class Options:
             units of 1000 rad/s^3) added to the criterion [-]; it makes the motion
             smooth and determines the arms, which the effort barely fixes; 0 is
             the paper's pure criterion. The solution reports the effort alone.
+            The default, 10, is the smallest weight tried (0.01 to 30) with which
+            every joint of the paper lifts turns at most twice: on the table lift
+            it costs 17 % effort over 0.01 and lowers the peak moment/strength of
+            every leg joint (docs/smoothing.md)
         jerk_change_weight: weight of the integral of the squared change of the
             jerk from one interval to the next (same units) [-]; it damps the
             node-to-node zig-zag a piecewise-constant jerk allows; 0 turns it off
@@ -156,7 +160,7 @@ class Options:
     max_iterations: int = 1000
     time_limit: float | None = None
     tolerance: float = 1e-8
-    jerk_weight: float = 0.01
+    jerk_weight: float = 10.0
     jerk_change_weight: float = 0.0
     criterion: str = "effort"
     continuation: bool = True

@@ -10,7 +10,7 @@ from typing import Any
 from liftsim.cli._common import check_output_folder, int_in
 from liftsim.cli._exit import EXIT_OK, EXIT_SOLVER
 from liftsim.errors import InputError
-from liftsim.ocp.solve import solve
+from liftsim.ocp.solve import LIBRARY, solve
 from liftsim.scenario import load_scenario
 from liftsim.solution import now_iso
 
@@ -30,7 +30,9 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     if changes:
         options = replace(options, **changes)
     progress = None if args.quiet else _live_progress(sys.stderr)
-    solution = solve(scenario.subject, scenario.task, options, progress=progress)
+    guess = LIBRARY if args.warm_start == "library" else None
+    solution = solve(scenario.subject, scenario.task, options, progress=progress,
+                     initial_guess=guess)
     if progress is not None:
         progress.finish()
     # Plots, reports and playback label the lift by its scenario, not by its folder.
@@ -89,6 +91,9 @@ def register(sub: Any) -> None:
                    default=None, help="override options.max_iterations (per stage)")
     p.add_argument("--time-limit", type=float, default=None,
                    help="wall-time limit of the solve [s]")
+    p.add_argument("--warm-start", choices=("none", "library"), default="none",
+                   help="start from the nearest solved lift of the built-in library "
+                        "(fewer iterations; the default is a cold start)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     p.add_argument("--report", action="store_true",
                    help="also print peak ratios, L5/S1 load and the active constraint groups")

@@ -20,7 +20,7 @@ The same key stands in for the serialized kernels in the compiled oracle's
 cache key (:func:`liftsim.ocp.oracle.nlp_oracle`'s ``fingerprint``), which
 saves serializing them again.
 
-Files live in :func:`liftsim.ocp.kernels.cache_directory` (``problem_<key>.casadi``),
+Files live in :func:`liftsim.ocp.kernels.cache_directory` (``problem_<key>.casadi.gz``, gzip),
 are written to a temporary file and renamed into place (atomic: a reader sees a
 whole file or none) and may be deleted at any time. A file that does not load is
 rebuilt. ``LIFTSIM_NO_COMPILE=1`` leaves the store alone too, so that run
@@ -30,6 +30,7 @@ measures a build from scratch.
 from __future__ import annotations
 
 import functools
+import gzip
 import hashlib
 import logging
 import os
@@ -77,7 +78,7 @@ def problem_key(body: str, structure: object) -> str:
 
 
 def _path(key: str) -> Path:
-    return kernels.cache_directory() / f"problem_{key}.casadi"
+    return kernels.cache_directory() / f"problem_{key}.casadi.gz"
 
 
 def load(key: str, names: tuple[str, ...]) -> dict[str, ca.Function] | None:
@@ -86,8 +87,8 @@ def load(key: str, names: tuple[str, ...]) -> dict[str, ca.Function] | None:
         return None
     path = _path(key)
     try:
-        text = path.read_text()
-    except OSError:
+        text = gzip.decompress(path.read_bytes()).decode("ascii")
+    except (OSError, EOFError, UnicodeDecodeError):  # absent, truncated or not ours
         return None
     parts = text.split(_SEPARATOR)
     if len(parts) != len(names) + 1 or parts[0] != _FORMAT:
@@ -114,8 +115,9 @@ def save(key: str, functions: dict[str, ca.Function]) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".problem-", suffix=".tmp")
         try:
-            with os.fdopen(fd, "w") as out:
-                out.write(text)
+            with os.fdopen(fd, "wb") as out:
+                # Level 1: the serialized graphs shrink 7x (7 MB -> 1 MB) in a tenth of a second.
+                out.write(gzip.compress(text.encode("ascii"), compresslevel=1))
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)

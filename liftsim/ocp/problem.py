@@ -13,7 +13,7 @@ Objective: the integral of sum_j (M_j / S_j)^2 by Simpson's rule on every
 interval (node and midpoint of the exact motion), ``S_j`` the flexion or
 extension strength as the moment's sign says (``max(M, 0)^2 / S_f^2 +
 min(M, 0)^2 / S_e^2``, continuously differentiable), or another criterion,
-plus an optional small weight on the squared jerk (``Options.jerk_weight``).
+plus a weight on the squared jerk (``Options.jerk_weight``).
 
 Every stage is one small SX function ``stage(x, u, p, weight)``, with its
 Jacobian and the Hessian of its Lagrangian written out as SX functions too;

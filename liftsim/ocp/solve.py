@@ -10,7 +10,10 @@ Stages of a solve (each reported in ``Solution.stages``):
   themselves, not only of the schedule. If this fails, the cold stages run.
 * from defaults: ``smooth``, the box in front of the knee everywhere and no
   table rule (mode form), from a minimum-jerk motion; then ``full``, the rules
-  as exact disjunctions (convex weights per sample) warm from ``smooth``.
+  as exact disjunctions (convex weights per sample) warm from ``smooth``. If
+  they fail, the ``warm`` stages run from the nearest lift of the built-in
+  library (:mod:`liftsim.ocp.library`), which ``initial_guess="library"`` asks
+  for first.
 
 Every stage runs with ``options.solver`` (fatrop by default); if fatrop does
 not converge the same stage is solved again by IPOPT (``<stage>-ipopt``).
@@ -31,6 +34,7 @@ from liftsim.body.model import GRAVITY, JOINT_NAMES, POINT_INDEX, load_model
 from liftsim.body.posture import end_postures
 from liftsim.body.strength import strength_at
 from liftsim.errors import InfeasibleError, InputError
+from liftsim.ocp import library
 from liftsim.ocp import schedule as sched
 from liftsim.ocp.assemble import assemble
 from liftsim.ocp.motion import minimum_jerk
@@ -47,6 +51,8 @@ from liftsim.task import Task, check_layout
 Progress = Callable[[str], None]
 #: Re-solves of a warm start while samples switch alternative.
 MAX_SWITCH_ROUNDS = 2
+#: ``initial_guess`` that asks for the nearest lift of :mod:`liftsim.ocp.library`.
+LIBRARY = "library"
 #: How far the fixed end postures may reach into a body obstacle [m].
 POSTURE_CLEARANCE_TOLERANCE = 1e-3
 
@@ -79,8 +85,10 @@ def _check_arguments(subject: object, task: object, options: object, progress: o
         check_instance("options", options, Options, "a liftsim.Options or None")
     if progress is not None and not callable(progress):
         raise InputError("progress", progress, "a function of one line of text, or None")
-    if initial_guess is not None:
-        check_instance("initial_guess", initial_guess, Solution, "a liftsim.Solution or None")
+    if initial_guess is not None and not (isinstance(initial_guess, str)
+                                          and initial_guess == LIBRARY):
+        check_instance("initial_guess", initial_guess, Solution,
+                       f'a liftsim.Solution, "{LIBRARY}" or None')
     check_layout(task, subject.height)
 
 
@@ -340,7 +348,8 @@ def _violations(stage: _Stage, params: np.ndarray) -> dict[str, float]:
     return out
 
 
-def _motion_of(guess: Solution, n: int, duration: float) -> tuple[np.ndarray, ...]:
+def _motion_of(guess: Solution | library.LibraryLift, n: int, duration: float
+               ) -> tuple[np.ndarray, ...]:
     """Node states and jerks of a previous solution, resampled onto ``n`` intervals."""
     scale = guess.time[-1] / duration  # a guess of another lift time is stretched
     t_new = np.linspace(0.0, duration, n + 1)
@@ -360,7 +369,8 @@ def _structure(options: Options, task: Task, subject: Subject, form: str,
                      layout_form=form)
 
 
-def _warm_stages(run: _Solver, dynamics: Dynamics, guess: Solution) -> _Stage:
+def _warm_stages(run: _Solver, dynamics: Dynamics,
+                 guess: Solution | library.LibraryLift) -> _Stage:
     """Start from a neighbouring solution.
 
     With the guess's own decision vector and multipliers (same problem shape):
@@ -396,6 +406,20 @@ def _warm_stages(run: _Solver, dynamics: Dynamics, guess: Solution) -> _Stage:
     return stage
 
 
+def _library_guess(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarray,
+                   q1: np.ndarray) -> tuple[library.LibraryLift | None, dict]:
+    """The library lift nearest to the task, and what the solution records about it."""
+    grip = POINT_INDEX["grip"]
+    boxes = [np.array(dynamics.points(q, np.zeros(5), np.zeros(5))[0])[[0, 2], grip]
+             for q in (q0, q1)]
+    found = library.nearest(library.features(subject.height, subject.mass, task.load,
+                                             task.duration, *boxes, task.table))
+    if found is None:
+        return None, {"from": LIBRARY, "name": None, "used": False}
+    lift, dist = found
+    return lift, {"from": LIBRARY, "name": lift.name, "distance": dist}
+
+
 def _cold_stages(run: _Solver, dynamics: Dynamics) -> _Stage:
     """``smooth`` (box in front of the knee, no table rule) then ``full`` (disjunctions)."""
     o, t, s = run.options, run.task, run.subject
@@ -416,7 +440,8 @@ def _cold_stages(run: _Solver, dynamics: Dynamics) -> _Stage:
 
 
 def solve(subject: Subject, task: Task, options: Options | None = None,
-          progress: Progress | None = None, initial_guess: Solution | None = None) -> Solution:
+          progress: Progress | None = None,
+          initial_guess: Solution | str | None = None) -> Solution:
     """Predict the lift that minimises total muscular effort.
 
     Args:
@@ -424,9 +449,13 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
         task: what is lifted, where to, how fast
         options: discretisation, constraints and solver settings
         progress: called with one line per stage and, with IPOPT, per iteration
-        initial_guess: a solution of a neighbouring task; when given, the
-            problem starts from its motion (resampled to this task's grid and
-            lift time) and the cold stages run only if that fails
+        initial_guess: a solution of a neighbouring task, or ``"library"`` for
+            the nearest lift of the built-in library (:mod:`liftsim.ocp.library`);
+            when given, the problem starts from its motion (resampled to this
+            task's grid and lift time) and the cold stages run only if that
+            fails. Without one, a cold start that fails is retried from the
+            library's nearest lift. The solution says where it started in
+            ``extra["warm_start"]``.
 
     Returns:
         The :class:`Solution`; check ``solution.success``. Bad input raises
@@ -449,10 +478,26 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     build_time = _time.perf_counter() - t_build
 
     result = None
-    if initial_guess is not None:
-        result = _warm_stages(run, dynamics, initial_guess)
+    guess, origin = initial_guess, None
+    if isinstance(initial_guess, str):
+        guess, origin = _library_guess(subject, task, dynamics, q0, q1)
+    elif initial_guess is not None:
+        origin = {"from": "solution", "name": initial_guess.name}
+    if guess is not None:
+        result = _warm_stages(run, dynamics, guess)
+        origin["used"] = result.success
     if (result is None or not result.success) and not run.out_of_time():
         result = _cold_stages(run, dynamics)
+        if not result.success and origin is None and not run.out_of_time():
+            # A cold start can stall in the disjunctions (a table at chest height, say)
+            # where a solved neighbour's order of contacts leads straight to a solution.
+            guess, origin = _library_guess(subject, task, dynamics, q0, q1)
+            origin["after"] = "cold start failed"
+            if guess is not None:
+                retry = _warm_stages(run, dynamics, guess)
+                origin["used"] = retry.success
+                if retry.success:
+                    result = retry
     problem, w = result.problem, result.w
     nodes = problem.unpack(w)
     X = np.hstack([nodes["q"], nodes["qd"], nodes["qdd"]]).T
@@ -468,6 +513,8 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     object.__setattr__(solution, "_warm_start", WarmStart(result.problem.structure, result.w,
                                                           result.lam_g, result.lam_x,
                                                           result.schedule))
+    if origin is not None:
+        solution.extra["warm_start"] = origin
     solution.extra["criterion"] = {
         "name": options.criterion, "jerk_weight": options.jerk_weight,
         "jerk_change_weight": options.jerk_change_weight,

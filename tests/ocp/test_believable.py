@@ -141,14 +141,22 @@ def _turns(sol) -> list[int]:
     return [turning_points(np.degrees(dense["q"][:, j])) for j in range(5)]
 
 
-def test_smoothing_removes_zigzag_and_most_oscillation(smooth_solution, pure_solution):
-    """The jerk-change weight removes the node-to-node zig-zag and the arms' swinging.
+@pytest.mark.parametrize("fixture", ["paper_solution", "paper_no_table_solution"])
+def test_defaults_turn_each_joint_at_most_twice_without_zigzag(fixture, request, pure_solution):
+    """The default jerk weight gives a smooth lift: <= 2 turns of > 3 deg per joint, no zig-zag."""
+    sol = request.getfixturevalue(fixture)
+    assert sol.success, sol.summary()
+    assert sol.extra["criterion"]["jerk_weight"] == sol.options.jerk_weight > 0
+    turns, share = _turns(sol), zigzag(sol.moments)
+    pure_turns, pure_share = _turns(pure_solution), zigzag(pure_solution.moments)
+    print(f"{fixture}: turning points {turns} (pure criterion {pure_turns}), zig-zag share "
+          f"{share:.2f} ({pure_share:.2f}), effort {sol.effort:.4f}")
+    assert max(turns) <= 2, turns
+    assert share <= 0.25 and share < pure_share
 
-    Not every joint gets down to two turns: on the paper's lift the knee still
-    turns three times with every weight tried (0.1 to 100; it bends further to
-    let the box pass in front of it, then rises), so the bound is asserted for
-    the arms, which the criterion left undetermined, and the total must fall.
-    """
+
+def test_the_jerk_change_weight_damps_the_zigzag(smooth_solution, pure_solution):
+    """The jerk-change weight alone also removes the node-to-node zig-zag and the arms' swinging."""
     assert smooth_solution.success, smooth_solution.summary()
     turns, pure_turns = _turns(smooth_solution), _turns(pure_solution)
     share, pure_share = zigzag(smooth_solution.moments), zigzag(pure_solution.moments)

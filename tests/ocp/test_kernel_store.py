@@ -36,8 +36,8 @@ def _inputs(function, rng: np.random.Generator) -> list[np.ndarray]:
 def test_a_stored_problem_evaluates_like_a_built_one(store):
     dyn = dynamics_for(load_model(1.8, 96.8))
     built = StageProblem(dyn, _structure())
-    files = list(store.glob("problem_*.casadi"))
-    assert len(files) == 1 and files[0].name == f"problem_{built.key}.casadi"
+    files = list(store.glob("problem_*.casadi.gz"))
+    assert len(files) == 1 and files[0].name == f"problem_{built.key}.casadi.gz"
     loaded = StageProblem(dyn, _structure())  # a new instance: read from the file
     rng = np.random.default_rng(11)
     for key in ("stage", "last"):
@@ -73,8 +73,8 @@ def test_the_key_follows_shape_body_and_code(store, monkeypatch):
 def test_a_damaged_file_is_rebuilt(store):
     dyn = dynamics_for(load_model(1.8, 96.8))
     built = StageProblem(dyn, _structure(layout_form="disjunction"))
-    path = store / f"problem_{built.key}.casadi"
-    path.write_text(path.read_text()[: path.stat().st_size // 2])  # a full disk, say
+    path = store / f"problem_{built.key}.casadi.gz"
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])  # a full disk, say
     names = tuple(f"{k}{s}" for k in ("stage", "last") for s in ("", "_jac", "_hess", "_probes"))
     assert kernel_store.load(built.key, names) is None
     again = StageProblem(dyn, _structure(layout_form="disjunction"))
