@@ -32,6 +32,7 @@ the mean height of the three table markers.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -71,6 +72,9 @@ REST_TOLERANCE = 0.003
 MAX_GAP = 20
 #: Longest box-marker gap filled, anywhere in a trial [frames] (1 s at 100 Hz).
 BOX_MAX_GAP = 100
+log = logging.getLogger(__name__)
+#: The file kinds of one trial, ``<stem>_<kind>``.
+TRIAL_FILES = ("Markers.csv", "Forceplate.csv", "Segmentation.xlsx", "Segmentation.txt")
 _BODY = ("ankle", "knee", "hip", "shoulder", "elbow", "wrist")
 
 
@@ -341,6 +345,25 @@ def find_trials(data_dir: str | Path, subject: int) -> list[tuple[Path, Path | N
     return out
 
 
+def missing_trials(data_dir: str | Path, subject: int) -> list[str]:
+    """Messages naming a subject's trials that have other files but no marker file.
+
+    A trial is known by any of its files (``<stem>_Segmentation.xlsx`` or
+    ``.txt``, ``<stem>_Forceplate.csv``); without ``<stem>_Markers.csv`` it
+    cannot be read, so :func:`load_dataset` skips it (some snapshots of the
+    data set lack the large marker files of the stoop trials, ``Lifting``).
+    The calibration trial is not a lift and is never reported.
+    """
+    folder = _folder(Path(data_dir)) / f"S{subject}"
+    stems: dict[str, list[str]] = {}
+    for path in sorted(folder.glob("*_*.*")):
+        stem, _, kind = path.name.rpartition("_")
+        if kind in TRIAL_FILES and not stem.lower().startswith("calibration"):
+            stems.setdefault(stem, []).append(kind)
+    return [f"S{subject}/{stem}: no {stem}_Markers.csv (found {', '.join(kinds)}), trial skipped"
+            for stem, kinds in stems.items() if "Markers.csv" not in kinds]
+
+
 def load_dataset(data_dir: str | Path, subjects: tuple[int, ...] = (1, 3, 4, 5, 6, 7),
                  events: str = "markers", include_held_out: bool = False) -> list[BoxLift]:
     """Every lift of the given subjects found under ``data_dir``.
@@ -350,6 +373,9 @@ def load_dataset(data_dir: str | Path, subjects: tuple[int, ...] = (1, 3, 4, 5, 
         subjects: subject numbers
         events: see :func:`load_trial`
         include_held_out: allow the held-out subjects (:data:`HELD_OUT`)
+
+    A trial without its marker file is skipped with a logged warning
+    (:func:`missing_trials` lists them).
 
     Raises:
         InputError: a held-out subject asked for, or no subjects_info.xlsx.
@@ -368,6 +394,8 @@ def load_dataset(data_dir: str | Path, subjects: tuple[int, ...] = (1, 3, 4, 5, 
     for number in subjects:
         if number not in info:
             raise InputError("boxlifting.subjects", number, f"one of {sorted(info)}")
+        for message in missing_trials(data_dir, number):
+            log.warning(message)
         for markers, seg, plate in find_trials(data_dir, number):
             use = events if seg is not None and seg.suffix == ".xlsx" else "markers"
             lifts += load_trial(markers, info[number], seg, plate, use)
@@ -376,4 +404,4 @@ def load_dataset(data_dir: str | Path, subjects: tuple[int, ...] = (1, 3, 4, 5, 
 
 __all__ = ["BOX_HEIGHT", "BOX_MASS", "BOX_WIDTH", "HELD_OUT", "BoxLift", "ForcePlateTrial",
            "SubjectInfo", "detect_lifts", "fill_gaps", "find_trials", "load_dataset",
-           "load_trial"]
+           "load_trial", "missing_trials"]

@@ -9,6 +9,8 @@ of the files (1 um for positions, so about 1e-3 deg for angles).
 from __future__ import annotations
 
 import importlib.util
+import logging
+import shutil
 import zipfile
 from pathlib import Path
 
@@ -25,6 +27,7 @@ from liftsim.analysis.boxlifting import (
     find_trials,
     load_dataset,
     load_trial,
+    missing_trials,
 )
 from liftsim.analysis.boxlifting_io import (
     read_forceplate,
@@ -130,6 +133,22 @@ def test_segmentation_events_give_the_same_lifts():
     with pytest.raises(InputError) as err:
         load_trial(markers, info, txt, events="segmentation")
     assert err.value.field == "boxlifting.segmentation_path"
+
+
+def test_a_trial_without_markers_is_skipped_with_a_message(tmp_path, caplog):
+    # Snapshots of the data set lack the stoop trials' large marker files.
+    shutil.copytree(DATA, tmp_path / "data")
+    folder = tmp_path / "data" / "raw_data" / "S3"
+    shutil.copy(folder / "SquatLifting1_Segmentation.txt", folder / "Lifting_Segmentation.txt")
+    shutil.copy(folder / "SquatLifting1_Forceplate.csv", folder / "Calibration_Forceplate.csv")
+    assert missing_trials(DATA, 3) == []
+    messages = missing_trials(tmp_path / "data", 3)
+    assert messages == ["S3/Lifting: no Lifting_Markers.csv (found Segmentation.txt), "
+                        "trial skipped"]
+    with caplog.at_level(logging.WARNING, logger="liftsim.analysis.boxlifting"):
+        found = load_dataset(tmp_path / "data", subjects=(3,))
+    assert [lift.name for lift in found] == [lift.name for lift in load_dataset(DATA, (3,))]
+    assert [r.getMessage() for r in caplog.records] == messages
 
 
 def test_segmentation_files():
