@@ -44,51 +44,159 @@ from pathlib import Path
 
 import numpy as np
 
-from liftsim.analysis.boxlifting import BoxLift, load_dataset
+from liftsim.analysis.boxlifting import BoxLift, load_dataset, missing_trials
 from liftsim.analysis.measured import SEGMENT_LABELS, compare
-from liftsim.body.dynamics import dynamics_for
+from liftsim.body.angles import segment_deg_to_joint
+from liftsim.body.dynamics import Dynamics, dynamics_for
 from liftsim.body.model import POINT_NAMES, load_model
-from liftsim.errors import LiftsimError
+from liftsim.body.posture import static_cop
+from liftsim.errors import InfeasibleError, InputError, LiftsimError
 from liftsim.ocp.solve import solve
-from liftsim.options import Constraints, Options
+from liftsim.options import CONSTRAINT_CLASSES, Constraints, Options
 from liftsim.subject import DEFAULT_ROM_LOWER_DEG, DEFAULT_ROM_UPPER_DEG, PerJoint
-from liftsim.task import Table
+from liftsim.task import Posture, Table, Task
 
 SUBJECTS = (1, 3, 4, 5, 6, 7)  # never 2: held out
 SHORT = ("shank", "thigh", "trunk", "uparm", "forarm")
 GRIP, KNEE = POINT_NAMES.index("grip"), POINT_NAMES.index("knee")
 
 
-def widened_subject(lift: BoxLift, margin_deg: float):
-    """The lift's subject with the range of motion widened to the measured extremes."""
-    q = np.degrees(lift.measured.joint_angles_rad)
+def widened_subject(lift: BoxLift, margin_deg: float, extra_rad: np.ndarray | None = None):
+    """The lift's subject with the range of motion widened to the measured extremes.
+
+    Args:
+        lift: the measured lift
+        margin_deg: added beyond the extremes [deg]
+        extra_rad: (k, 5) further joint angles to admit (adapted end postures) [rad]
+    """
+    q = lift.measured.joint_angles_rad
+    if extra_rad is not None:
+        q = np.vstack([q, extra_rad])
+    q = np.degrees(q)
     lo = np.minimum(DEFAULT_ROM_LOWER_DEG.as_array(), np.floor(q.min(axis=0)) - margin_deg)
     hi = np.maximum(DEFAULT_ROM_UPPER_DEG.as_array(), np.ceil(q.max(axis=0)) + margin_deg)
     return lift.subject(rom_lower_deg=PerJoint(*lo), rom_upper_deg=PerJoint(*hi))
 
 
-def _model_points(lift: BoxLift, column: int) -> tuple[np.ndarray, np.ndarray]:
-    dyn = dynamics_for(load_model(lift.height, lift.mass))
-    q, zero = lift.measured.joint_angles_rad, np.zeros(5)
+def _dynamics(lift: BoxLift) -> Dynamics:
+    return dynamics_for(load_model(lift.height, lift.mass))
+
+
+def end_joint_angles(task: Task) -> np.ndarray:
+    """(2, 5) joint angles of the task's start and end postures [rad]."""
+    return np.stack([segment_deg_to_joint(np.array(p.segment_angles_deg))
+                     for p in (task.start, task.end)])
+
+
+def _model_points(lift: BoxLift, column: int, q: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    dyn, zero = _dynamics(lift), np.zeros(5)
+    if q is None:
+        q = lift.measured.joint_angles_rad[[0, -1]]
     return tuple(np.array(dyn.points(q[k], zero, zero)[0])[[0, 2], column] for k in (0, -1))
 
 
-def model_box(lift: BoxLift) -> tuple[np.ndarray, np.ndarray]:
-    """Box centre (x, z) the model's hand holds in the measured start and end postures [m]."""
-    return _model_points(lift, GRIP)
+def model_box(lift: BoxLift, q: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Box centre (x, z) the model's hand holds in the start and end postures [m].
+
+    Args:
+        lift: the measured lift
+        q: (2, 5) joint angles of the start and end postures [rad]; default
+            the measured ones
+    """
+    return _model_points(lift, GRIP, q)
 
 
-def broken_shin_rule(lift: BoxLift, tolerance: float) -> bool:
-    """Whether a measured end posture, on liftsim's body, puts the box into the shins.
+def knee_clearance(lift: BoxLift, tolerance: float, q: np.ndarray | None = None
+                   ) -> tuple[float, float]:
+    """How far the box's rear edge lies in front of the model's knee plus the tolerance [m].
+
+    At the start and end postures (``q`` as for :func:`model_box`); negative
+    when the box is not "in front of the knee", the first alternative of the
+    paper's box-knee rule. The rule itself may still hold there (the knee above
+    the box), but liftsim's continuation stage (``smooth``) enforces that first
+    alternative at every sample, the fixed start node included, so a negative
+    value makes that stage infeasible by construction.
+    """
+    boxes, knees = model_box(lift, q), _model_points(lift, KNEE, q)
+    return tuple(float(box[0] - lift.box_width / 2 - (knee[0] + tolerance))
+                 for box, knee in zip(boxes, knees, strict=True))
+
+
+def broken_shin_rule(lift: BoxLift, tolerance: float, q: np.ndarray | None = None) -> bool:
+    """Whether a start or end posture, on liftsim's body, puts the box into the shins.
 
     liftsim's ``box_shin`` rule (not the paper's) wants a box lower than the knee
     to have its rear edge in front of the knee; the model's shorter reach puts
     the squat lift-off box behind it.
     """
-    boxes, knees = model_box(lift), _model_points(lift, KNEE)
+    boxes, knees = model_box(lift, q), _model_points(lift, KNEE, q)
     return any(box[1] - lift.box_height / 2 < knee[1]
                and box[0] - lift.box_width / 2 < knee[0] + tolerance
                for box, knee in zip(boxes, knees, strict=True))
+
+
+def support(lift: BoxLift) -> tuple[float, float]:
+    """Heel and toe x of the model's foot [m]."""
+    zero = np.zeros(5)
+    p = np.array(_dynamics(lift).points(zero, zero, zero)[0])
+    return float(p[0, POINT_NAMES.index("heel")]), float(p[0, POINT_NAMES.index("toe")])
+
+
+def balanced_angles(lift: BoxLift, angles_deg: tuple[float, ...], margin: float,
+                    step_deg: float = 0.1, max_deg: float = 10.0
+                    ) -> tuple[tuple[float, ...], float]:
+    """The posture leant back at the ankle until, on the model, it balances with a margin.
+
+    The model's segment lengths are Winter's, not the subject's, so a measured
+    posture that stands on the subject's feet may hold its static centre of
+    pressure (with the load) in front of the model's toe; the OCP's balance rule
+    wants it ``margin`` behind the toe at every sample, and the samples next to
+    the fixed end node are nearly at rest there. Only the lower-leg angle is
+    changed, the least (in ``step_deg`` steps) that brings the CoP behind the
+    toe by ``margin``: it moves the body above the knees back without changing
+    any other segment's orientation.
+
+    Args:
+        lift: gives the model (height, mass) and the load
+        angles_deg: the five segment angles [deg]
+        margin: distance the static CoP keeps behind the toe [m]
+        step_deg: search step [deg]
+        max_deg: largest change tried [deg]
+
+    Returns:
+        The segment angles [deg] and the change of the lower-leg angle [deg]
+        (0 when the posture already balances; then the angles are unchanged).
+
+    Raises:
+        InputError: no change up to ``max_deg`` balances it.
+    """
+    dyn = _dynamics(lift)
+    heel, toe = support(lift)
+    angles = np.array(angles_deg, dtype=float)
+    for k in range(int(round(max_deg / step_deg)) + 1):
+        trial = angles + np.array([k * step_deg, 0, 0, 0, 0])
+        cop = static_cop(dyn, segment_deg_to_joint(trial), lift.load)
+        if cop <= toe - margin and cop >= heel + margin:
+            return (tuple(float(a) for a in trial) if k else tuple(angles_deg)), k * step_deg
+    raise InputError("validate.balanced_angles", angles_deg,
+                     f"a posture that balances after leaning back by at most {max_deg:g} deg",
+                     hint=lift.name)
+
+
+def adapt_task(lift: BoxLift, task: Task, margin: float) -> tuple[Task, list[str]]:
+    """Lean back the end postures whose static CoP the model's balance rule refuses.
+
+    Returns:
+        The task and one note per changed posture, e.g. ``"end shank +1.9 deg"``.
+    """
+    notes, changes = [], {}
+    for name in ("start", "end"):
+        angles, delta = balanced_angles(lift, getattr(task, name).segment_angles_deg, margin)
+        if delta:
+            changes[name] = Posture(segment_angles_deg=angles)
+            notes.append(f"{name} shank {delta:+.1f} deg")
+    return replace(task, **changes), notes
 
 
 def task_table(lift: BoxLift, mode: str) -> Table | None:
@@ -125,26 +233,69 @@ def blend_rmse(lift: BoxLift) -> dict[str, float]:
 
 
 def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float,
-             samples: int) -> dict:
-    """Solve one lift and score it; a failure is reported, not raised."""
+             samples: int, continuation: str = "auto") -> dict:
+    """Solve one lift and score it; a failure is reported, not raised.
+
+    Args:
+        lift: the measured lift
+        options: the solve's options (constraints may be turned off per lift, see below)
+        table_mode: ``"measured"``, ``"placed"`` or ``"none"``
+        rom_margin: range-of-motion widening beyond the measured extremes [deg]
+        samples: instants of the angle comparison
+        continuation: ``"auto"`` (off where an end posture has the box not in
+            front of the knee, which makes liftsim's smooth stage infeasible),
+            ``"on"`` or ``"off"``
+
+    Returns:
+        The row: ``relaxed`` lists the rules turned off, ``adapted`` every other
+        change to the task or the solve (all shown in the table).
+    """
     row = {"lift": lift.name, "duration_s": lift.duration, "frames": list(lift.frames),
-           "height_m": lift.height, "mass_kg": lift.mass, "blend_rmse_deg": blend_rmse(lift)}
+           "height_m": lift.height, "mass_kg": lift.mass, "blend_rmse_deg": blend_rmse(lift),
+           "relaxed": [], "adapted": []}
     try:
-        subject = widened_subject(lift, rom_margin)
         task = lift.task(table=task_table(lift, table_mode))
-        if options.constraints.box_shin and broken_shin_rule(lift, task.tolerance):
-            row["relaxed"] = ["box_shin"]
+        margin = options.stability_margin if options.constraints.stability else 0.0
+        task, notes = adapt_task(lift, task, margin)
+        row["adapted"] += notes
+        q = end_joint_angles(task)
+        subject = widened_subject(lift, rom_margin, q)
+        if options.constraints.box_shin and broken_shin_rule(lift, task.tolerance, q):
+            row["relaxed"].append("box_shin")
             options = replace(options, constraints=options.constraints.without("box_shin"))
+        clearance = knee_clearance(lift, task.tolerance, q)
+        row["knee_clearance_m"] = list(clearance)
+        if options.constraints.box_knee and options.continuation and (
+                continuation == "off" or (continuation == "auto" and min(clearance) < 0)):
+            # Not a relaxation: the full problem still enforces the paper's rule.
+            row["adapted"].append("no continuation")
+            options = replace(options, continuation=False)
         row["table"] = None if task.table is None else {
             "front_edge_x": task.table.front_edge_x, "top_height": task.table.top_height}
+        row["start_deg"] = list(task.start.segment_angles_deg)
+        row["end_deg"] = list(task.end.segment_angles_deg)
         start = time.perf_counter()
-        sol = solve(subject, task, options)
+        while True:
+            try:
+                sol = solve(subject, task, options)
+                break
+            except InfeasibleError as exc:
+                # The pre-solve check of a body obstacle (liftsim's, not the paper's) at
+                # a fixed end posture: the same body-geometry mismatch as the shin rule.
+                rule = exc.constraint.removeprefix("layout.")
+                if rule not in CONSTRAINT_CLASSES["body"] or not getattr(
+                        options.constraints, rule):
+                    raise
+                row["relaxed"].append(rule)
+                row.setdefault("relaxed_why", {})[rule] = str(exc).split(";")[0]
+                options = replace(options, constraints=options.constraints.without(rule))
         row["wall_s"] = time.perf_counter() - start
     except LiftsimError as exc:
         row.update(status="error", error=f"{type(exc).__name__}: {exc}")
         return row
     row.update(status=sol.status, solve_s=sol.solve_time_s, iterations=sol.iterations,
-               blocking=sol.blocking, effort=sol.effort)
+               blocking=sol.blocking, effort=sol.effort,
+               stages=[f"{st.name}:{st.status}" for st in sol.stages])
     if not sol.success:
         return row
     cmp = compare(sol, lift.measured, samples=samples)
@@ -174,31 +325,58 @@ def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float
     return row
 
 
+def marks(row: dict) -> str:
+    """The lift's marks: ``*`` box_shin off, ``c`` solved without continuation, ``b`` an
+    end posture leant back to balance on the model; other relaxed rules by name."""
+    out = "*" if "box_shin" in row.get("relaxed", []) else ""
+    out += "".join(f" -{r}" for r in row.get("relaxed", []) if r != "box_shin")
+    adapted = row.get("adapted", [])
+    out += "c" if "no continuation" in adapted else ""
+    out += "b" if any("shank" in a for a in adapted) else ""
+    return out
+
+
+def adaptations(row: dict) -> str:
+    """Every relaxation and adaptation of the lift, in words."""
+    why = row.get("relaxed_why", {})
+    relaxed = [f"{r} off" + (f" ({why[r]})" if r in why else "") for r in row.get("relaxed", [])]
+    return "; ".join(relaxed + row.get("adapted", [])) or "-"
+
+
 def print_row(row: dict) -> None:
-    mark = "*" if row.get("relaxed") else ""
+    mark = marks(row)
     head = f"{row['lift'] + mark:<28s}{row['duration_s']:6.2f}"
     if "rmse_deg" not in row:
-        print(f"{head}  {row['status']}: {row.get('error', row.get('blocking', ''))}", flush=True)
+        why = row.get("error", row.get("blocking", ""))
+        print(f"{head}  {row['status']}: {why} {row.get('stages', '')}", flush=True)
         return
     rm, r = row["rmse_deg"], row["r"]
     cells = "".join(f"{rm[k]:7.1f}" for k in SEGMENT_LABELS) + f"{rm['overall']:7.1f}  "
     cells += "".join(f"{r[k]:6.2f}" for k in SEGMENT_LABELS)
     cop = row.get("cop")
-    cop_cell = f"{cop['rmse_m'] * 100:6.1f}{cop['r']:6.2f}" if cop else f"{'-':>6s}{'-':>6s}"
+    cop_cell = f"{cop['rmse_m'] * 100:7.1f}{cop['r']:6.2f}" if cop else f"{'-':>7s}{'-':>6s}"
     box = row["box"]
     print(f"{head}{cells}{cop_cell}{box['peak_predicted_m']:7.3f}{box['peak_measured_m']:7.3f}"
-          f"{row['solve_s']:7.1f}", flush=True)
+          f"{row['solve_s']:7.1f}  {adaptations(row)}", flush=True)
 
 
 HEADER = (f"{'lift':<28s}{'T s':>6s}" + "".join(f"{s:>7s}" for s in SHORT) + f"{'all':>7s}  "
           + "".join(f"{'r ' + s[:3]:>6s}" for s in SHORT)
-          + f"{'CoP cm':>6s}{'CoP r':>6s}{'peak':>7s}{'meas':>7s}{'solve':>7s}")
+          + f"{'CoP cm':>7s}{'CoP r':>6s}{'peak':>7s}{'meas':>7s}{'solve':>7s}  adaptations")
 
 
 def summary(rows: list[dict]) -> str:
     """Mean and largest RMSE per segment over the solved lifts, and the failures."""
     done = [r for r in rows if "rmse_deg" in r]
     lines = [f"lifts: {len(rows)}, solved: {len(done)}, failed: {len(rows) - len(done)}"]
+    relaxed = sorted({r for row in rows for r in row.get("relaxed", [])})
+    for rule in relaxed:
+        n = [row for row in rows if rule in row.get("relaxed", [])]
+        lines.append(f"{rule} off: {len(n)} lifts ({sum('rmse_deg' in r for r in n)} solved)")
+    for what, key in (("no continuation", "no continuation"), ("shank leant back", "shank")):
+        n = [row for row in rows if any(key in a for a in row.get("adapted", []))]
+        if n:
+            lines.append(f"{what}: {len(n)} lifts ({sum('rmse_deg' in r for r in n)} solved)")
     if done:
         rm = np.array([[r["rmse_deg"][k] for k in SEGMENT_LABELS] for r in done])
         cc = np.array([[r["r"][k] for k in SEGMENT_LABELS] for r in done])
@@ -226,7 +404,9 @@ def summary(rows: list[dict]) -> str:
     for r in rows:
         if "rmse_deg" not in r:
             why = r.get("error", r.get("blocking", ""))
-            lines.append(f"failed {r['lift']}: {r['status']} {why}")
+            stages = ", ".join(r.get("stages", []))
+            lines.append(f"failed {r['lift']}: {r['status']} {why}"
+                         + (f" (stages {stages})" if stages else ""))
     return "\n".join(lines)
 
 
@@ -234,20 +414,22 @@ def markdown(rows: list[dict]) -> str:
     """The per-lift table in Markdown (for docs/validation.md)."""
     head = ("| lift | T [s] | " + " | ".join(f"RMSE {s}" for s in SHORT) + " | RMSE all | "
             + " | ".join(f"r {s}" for s in SHORT)
-            + " | CoP RMSE [cm] | CoP r | box peak pred / meas [m] | solve [s] |")
+            + " | CoP RMSE [cm] | CoP r | box peak pred / meas [m] | solve [s] | adaptations |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for row in rows:
-        name = row["lift"] + (" *" if row.get("relaxed") else "")
+        name = row["lift"] + (" " + marks(row) if marks(row) else "")
         if "rmse_deg" not in row:
             why = row.get("error", row.get("blocking", ""))
-            lines.append(f"| {name} | {row['duration_s']:.2f} | {row['status']}: {why} |")
+            lines.append(f"| {name} | {row['duration_s']:.2f} | {row['status']}: {why} "
+                         f"({', '.join(row.get('stages', []))}) |" + " |" * 14
+                         + f" {adaptations(row)} |")
             continue
         rm, r, cop, box = row["rmse_deg"], row["r"], row.get("cop"), row["box"]
         cells = [f"{rm[k]:.1f}" for k in SEGMENT_LABELS] + [f"{rm['overall']:.1f}"]
         cells += [f"{r[k]:.2f}" for k in SEGMENT_LABELS]
         cells += [f"{cop['rmse_m'] * 100:.1f}", f"{cop['r']:.2f}"] if cop else ["-", "-"]
         cells += [f"{box['peak_predicted_m']:.3f} / {box['peak_measured_m']:.3f}",
-                  f"{row['solve_s']:.1f}"]
+                  f"{row['solve_s']:.1f}", adaptations(row)]
         lines.append(f"| {name} | {row['duration_s']:.2f} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -265,24 +447,40 @@ def main(argv: list[str] | None = None) -> int:
                         help="instants of the angle comparison over normalised time")
     parser.add_argument("--without", nargs="*", default=[], metavar="SWITCH",
                         help="constraint switches or classes to turn off (liftsim.Constraints)")
+    parser.add_argument("--continuation", choices=("auto", "on", "off"), default="auto",
+                        help="liftsim's smooth first stage: auto = off where an end posture "
+                             "has the box not in front of the knee (the stage is then "
+                             "infeasible by construction)")
+    parser.add_argument("--jerk-weight", type=float, default=None,
+                        help="Options.jerk_weight (default: liftsim's)")
+    parser.add_argument("--jerk-change-weight", type=float, default=None,
+                        help="Options.jerk_change_weight (default: liftsim's)")
     parser.add_argument("--json", type=Path, default=None, help="write every row here")
     parser.add_argument("--markdown", type=Path, default=None,
                         help="write the per-lift table and the summary here")
     args = parser.parse_args(argv)
     if 2 in args.subjects:
         parser.error("subject 2 is held out for an independent check")
+    for number in args.subjects:
+        for message in missing_trials(args.data_dir, number):
+            print(f"skipped: {message}")
     lifts = load_dataset(args.data_dir, tuple(args.subjects), events=args.events)
     if args.limit:
         lifts = lifts[: args.limit]
+    weights = {k: v for k, v in (("jerk_weight", args.jerk_weight),
+                                 ("jerk_change_weight", args.jerk_change_weight)) if v is not None}
     options = Options(intervals=args.intervals,
-                      constraints=Constraints().without(*args.without))
+                      constraints=Constraints().without(*args.without), **weights)
     off = ", ".join(args.without) or "none"
     print(f"{len(lifts)} lifts; table {args.table}; ROM widened to the measured extremes "
-          f"+ {args.rom_margin:g} deg; N = {args.intervals}; constraints off: {off}")
+          f"+ {args.rom_margin:g} deg; N = {args.intervals}; constraints off: {off}; "
+          f"continuation {args.continuation}; jerk weight {options.jerk_weight:g}, "
+          f"jerk change weight {options.jerk_change_weight:g}")
     print(HEADER)
     rows = []
     for lift in lifts:
-        rows.append(validate(lift, options, args.table, args.rom_margin, args.samples))
+        rows.append(validate(lift, options, args.table, args.rom_margin, args.samples,
+                             args.continuation))
         print_row(rows[-1])
     print(summary(rows))
     if args.json:
