@@ -12,7 +12,7 @@ prints per segment the RMSE and Pearson r of the segment angles over
 normalised time, the centre of pressure against the force plate, and the
 predicted against the measured peak height of the box centre; then a summary.
 
-Three adaptations, printed with the results:
+The adaptations, each printed with the lift it concerns:
 
 * Range of motion: a squat lift-off needs more ankle dorsiflexion (31-40 deg
   measured), knee and hip flexion (up to 137 and 143 deg) than liftsim's
@@ -24,6 +24,22 @@ Three adaptations, printed with the results:
   the box's rear edge behind the model's knee while the box is below it, which
   liftsim's ``box_shin`` rule (not in the paper) forbids; where an end posture
   breaks it, the rule is turned off for that lift (marked ``*``).
+* Continuation (``--continuation auto``, the default): liftsim's first,
+  smooth stage keeps the box in front of the knee at every sample, the fixed
+  start node included. Where an end posture, on the model, has the box's rear
+  edge not in front of the knee plus the tolerance (every ``*`` lift: the knee
+  is then above the box, so the paper's box-knee rule itself holds), that stage
+  is infeasible by construction (reported as ``layout.box_knee``), so the lift
+  is solved without it (marked ``c``); the full problem enforces the paper's
+  rule unchanged.
+* Balance: where an end posture's static centre of pressure with the load, on
+  the model, lies less than the balance margin behind the model's toe (S1's
+  placements: 0.1-1.3 cm in front of it, or within 1.1 cm behind it), its
+  lower-leg angle is raised by the least multiple of 0.1 deg that brings it
+  there (marked ``b``, the change in the last column).
+* Body rules at an end posture: where liftsim refuses an end posture because
+  the box lies inside another body shape (thigh, trunk, head), that rule is
+  turned off for the lift, reported in the last column.
 * Table: the measured one (``--table measured``, the default), so the model's
   box ends 2-9 cm above its top. ``--table placed`` moves the table with the
   model's box (top to the box bottom in the end posture, front edge by the
@@ -37,6 +53,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 import time
 from dataclasses import replace
@@ -461,9 +478,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if 2 in args.subjects:
         parser.error("subject 2 is held out for an independent check")
-    for number in args.subjects:
-        for message in missing_trials(args.data_dir, number):
-            print(f"skipped: {message}")
+    skipped = [m for number in args.subjects for m in missing_trials(args.data_dir, number)]
+    for message in skipped:
+        print(f"skipped: {message}")
+    # Printed above and in the summary; a handler keeps the loader's own warning quiet.
+    logging.getLogger("liftsim.analysis.boxlifting").addHandler(logging.NullHandler())
     lifts = load_dataset(args.data_dir, tuple(args.subjects), events=args.events)
     if args.limit:
         lifts = lifts[: args.limit]
@@ -482,11 +501,12 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(validate(lift, options, args.table, args.rom_margin, args.samples,
                              args.continuation))
         print_row(rows[-1])
-    print(summary(rows))
+    text = summary(rows) + "".join(f"\nskipped {m}" for m in skipped)
+    print(text)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
     if args.markdown:
-        args.markdown.write_text(markdown(rows) + "\n\n```\n" + summary(rows) + "\n```\n")
+        args.markdown.write_text(markdown(rows) + "\n\n```\n" + text + "\n```\n")
     return 0
 
 
