@@ -345,12 +345,11 @@ def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float
 def marks(row: dict) -> str:
     """The lift's marks: ``*`` box_shin off, ``c`` solved without continuation, ``b`` an
     end posture leant back to balance on the model; other relaxed rules by name."""
-    out = "*" if "box_shin" in row.get("relaxed", []) else ""
-    out += "".join(f" -{r}" for r in row.get("relaxed", []) if r != "box_shin")
     adapted = row.get("adapted", [])
+    out = "*" if "box_shin" in row.get("relaxed", []) else ""
     out += "c" if "no continuation" in adapted else ""
     out += "b" if any("shank" in a for a in adapted) else ""
-    return out
+    return out + "".join(f" -{r}" for r in row.get("relaxed", []) if r != "box_shin")
 
 
 def adaptations(row: dict) -> str:
