@@ -420,20 +420,40 @@ def _library_guess(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndar
     return lift, {"from": LIBRARY, "name": lift.name, "distance": dist}
 
 
+def _box_in_front_of_knees(run: _Solver, dynamics: Dynamics) -> bool:
+    """Whether both end postures have the box's back face in front of the knee (less tolerance)."""
+    half = run.task.box_width / 2
+    for q in (run.q0, run.q1):
+        p = np.array(dynamics.points(q, np.zeros(5), np.zeros(5))[0])
+        knee, grip = p[0, POINT_INDEX["knee"]], p[0, POINT_INDEX["grip"]]
+        if grip - half < knee + run.task.tolerance:
+            return False
+    return True
+
+
 def _cold_stages(run: _Solver, dynamics: Dynamics) -> _Stage:
-    """``smooth`` (box in front of the knee, no table rule) then ``full`` (disjunctions)."""
+    """``smooth`` (box in front of the knee, no table rule) then ``full`` (disjunctions).
+
+    ``full`` starts from the minimum-jerk motion instead when ``smooth`` cannot
+    hold next to an end posture (box behind the knee) or fails.
+    """
     o, t, s = run.options, run.task, run.subject
     _, q, qd, qdd, jerk = minimum_jerk(run.q0, run.q1, t.duration, o.intervals)
     cons = o.constraints
-    if not (o.continuation and cons.continuation_needed):
+    if not (o.continuation and cons.continuation_needed) or (
+            cons.box_knee and not _box_in_front_of_knees(run, dynamics)):
+        # The smooth stage's "box in front of the knee" cannot hold next to an end
+        # posture with the box behind the knee (a deep squat): the full rules directly.
         problem = run.problem(dynamics, _structure(o, t, s, "disjunction"))
         return run.run("full", problem, problem.pack(q, qd, qdd, jerk, run.params), None)
     modes = run.problem(dynamics, _structure(o, t, s, "modes"))
     smooth = run.run("smooth", modes, modes.pack(q, qd, qdd, jerk, run.params),
                      sched.in_front_of_knee(modes) if cons.box_knee else {})
-    if not smooth.success or run.out_of_time():
+    if run.out_of_time():
         return smooth
     full = run.problem(dynamics, _structure(o, t, s, "disjunction"))
+    if not smooth.success:
+        return run.run("full", full, full.pack(q, qd, qdd, jerk, run.params), None)
     m = modes.unpack(smooth.w)
     return run.run("full", full, full.pack(m["q"], m["qd"], m["qdd"], m["jerk"], run.params),
                    None)
