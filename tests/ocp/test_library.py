@@ -110,3 +110,14 @@ def test_a_failed_cold_start_is_retried_from_the_library(monkeypatch):
     names = [s.name for s in sol.stages]
     assert names[0] == "smooth" and "warm" in names
     assert [s.status for s in sol.stages][0] != "success"
+
+
+def test_a_failed_library_entry_is_retried_from_the_nearest_table_of_its_subject():
+    from liftsim.ocp.library_build import _nearest_solved
+
+    solved = {("a", None, 5.0): "a-bare", ("a", 0.75, 5.0): "a-low", ("a", 1.37, 15.0): "a-high",
+              ("b", 1.05, 5.0): "b-mid"}
+    assert _nearest_solved(solved, "a", 1.05, 5.0) == "a-low"
+    assert _nearest_solved(solved, "a", 1.3, 5.0) == "a-high"
+    assert _nearest_solved(solved, "a", None, 5.0) is None  # no table: nothing to lean on
+    assert _nearest_solved(solved, "c", 1.05, 5.0) is None
