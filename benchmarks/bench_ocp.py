@@ -56,6 +56,33 @@ start from the +10 % load's cold solve on the no-table lift landed 0.12 % (N = 5
 above that task's cold solve: flagged. Lighter load, one fatrop iteration of the
 paper lift's first stage: 4.4 ms, of which fatrop's linear algebra 1.8, the
 Hessian 1.1, the Jacobian 0.7; IPOPT 12.6 ms, of which 11.5 MUMPS and IPOPT.
+
+Session 3 (jerk weight 10 by default, library starts), same machine under heavy
+load (a test run and sweeps beside it: every ms/it is 3-5x the quiet figure;
+compare within the run), N = 50:
+
+======================  ===========  =====  =======  =====  =========
+case                    formulation  iters  solve s  ms/it  criterion
+======================  ===========  =====  =======  =====  =========
+paper, table            today        198    15.58    78.7   0.444736
+paper, table            new fatrop   198    4.93     24.9   0.444745
+paper, no table         today        141    5.95     42.2   0.430607
+paper, no table         new fatrop   184    4.07     22.1   0.430851
+defaults, table         today        101    4.53     44.9   0.823810
+defaults, table         new fatrop   146    3.57     24.5   0.832448
+defaults, table         new library  21     0.41     19.4   0.830557
+defaults, no table      new fatrop   180    3.20     17.8   0.656838
+defaults, no table      new library  120    2.46     20.5   0.656838
+warm +10 %, table       new (IPOPT)  14     0.56     40.0   0.471814
+warm +10 %, no table    new (IPOPT)  52     2.07     39.8   0.455814
+======================  ===========  =====  =======  =====  =========
+
+The library start on the table lift needs 21 iterations against 146 cold and
+lands 0.23 % lower; without the table 120 against 180, the same optimum. The
+warm start from the +10 % load's solution lands 0.12 % above the cold solve
+without the table (flagged). Whole ``liftsim solve`` process with the table,
+warm cache, under the same load: 10.7 s from a cold start, 3.7 s from the
+library.
 """
 
 from __future__ import annotations
