@@ -45,7 +45,8 @@ def test_notebook_executes(name, monkeypatch, tmp_path):
     images = sum("image/png" in o.get("data", {}) for c in nb.cells if c.cell_type == "code"
                  for o in c.outputs)
     assert images >= 1, f"{name} shows its figures"
-    assert elapsed < 300, f"{name} took {elapsed:.0f} s"
+    # Reported, not asserted: machines are shared and noisy (benchmarks measure speed).
+    print(f"{name} executed in {elapsed:.0f} s")
 
 
 def test_docs_builder_writes_executed_html(tmp_path):
