@@ -56,6 +56,8 @@ NQ = 5
 JERK_SCALE = 1000.0  # [rad/s^3], normalises the jerk terms
 MINIMAX_EFFORT_WEIGHT = 1e-3
 POINTS = ("grip", "ankle", "knee", "hip", "shoulder", "head")
+#: The functions of each stage kernel and their name suffixes (``stage_jac`` and so on).
+KERNEL_PARTS = (("value", ""), ("jac", "_jac"), ("hess", "_hess"), ("probes", "_probes"))
 
 
 def unpack_params(p: ca.SX) -> dict[str, ca.SX]:
@@ -234,8 +236,7 @@ class StageProblem:
         shape and body were built before.
         """
         self.key = kernel_store.problem_key(self.dynamics.fingerprint, self.structure)
-        names = tuple(f"{key}{part}" for key in ("stage", "last")
-                      for part in ("", "_jac", "_hess", "_probes"))
+        names = tuple(key + suffix for key in ("stage", "last") for _, suffix in KERNEL_PARTS)
         stored = kernel_store.load(self.key, names)
         self.kernel = {}
         for terminal in (False, True):
@@ -245,9 +246,7 @@ class StageProblem:
                 funcs = self._functions(key, d)
             else:
                 d["probes"].pop("_weight")
-                funcs = {part: stored[key + suffix] for part, suffix in
-                         (("value", ""), ("jac", "_jac"), ("hess", "_hess"),
-                          ("probes", "_probes"))}
+                funcs = {part: stored[key + suffix] for part, suffix in KERNEL_PARTS}
             rows = d["rows"]
             self.kernel[key] = {**funcs,
                                 "probe_names": list(d["probes"]),
@@ -257,11 +256,9 @@ class StageProblem:
                                 "controls": d["controls"], "nx": d["x"].numel(),
                                 "nu": d["u"].numel(), "nc": rows.numel()}
         if stored is None:
-            kernel_store.save(self.key, {f"{key}{suffix}": self.kernel[key][part]
+            kernel_store.save(self.key, {key + suffix: self.kernel[key][part]
                                          for key in ("stage", "last")
-                                         for part, suffix in (("value", ""), ("jac", "_jac"),
-                                                              ("hess", "_hess"),
-                                                              ("probes", "_probes"))})
+                                         for part, suffix in KERNEL_PARTS})
         k, last = self.kernel["stage"], self.kernel["last"]
         if k["nx"] != last["nx"]:
             raise AssertionError("stage and last node disagree on the state")

@@ -92,12 +92,17 @@ def _check_arguments(subject: object, task: object, options: object, progress: o
     check_layout(task, subject.height)
 
 
+def _points_at_rest(dynamics: Dynamics, q: np.ndarray) -> np.ndarray:
+    """The model's points (x, z) at posture ``q``, (2, points) [m] (columns: POINT_INDEX)."""
+    return np.array(dynamics.points(q, np.zeros(5), np.zeros(5))[0])[[0, 2]]
+
+
 def _check_body_clearance(options: Options, task: Task, dynamics: Dynamics,
                           values: dict, q0: np.ndarray, q1: np.ndarray) -> None:
     """An end posture whose box is inside the body makes the task infeasible."""
     half = np.array([task.box_width / 2, task.box_height / 2])
     for name, q in (("start", q0), ("end", q1)):
-        p = np.array(dynamics.points(q, np.zeros(5), np.zeros(5))[0])[[0, 2]]
+        p = _points_at_rest(dynamics, q)
         points = {k: (p[0, i], p[1, i]) for k, i in POINT_INDEX.items()}
         centre = np.array(points["grip"])
         for shape, (a, b, r) in obstacle_segments(points, values).items():
@@ -410,8 +415,7 @@ def _library_guess(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndar
                    q1: np.ndarray) -> tuple[library.LibraryLift | None, dict]:
     """The library lift nearest to the task, and what the solution records about it."""
     grip = POINT_INDEX["grip"]
-    boxes = [np.array(dynamics.points(q, np.zeros(5), np.zeros(5))[0])[[0, 2], grip]
-             for q in (q0, q1)]
+    boxes = [_points_at_rest(dynamics, q)[:, grip] for q in (q0, q1)]
     found = library.nearest(library.features(subject.height, subject.mass, task.load,
                                              task.duration, *boxes, task.table))
     if found is None:
@@ -424,8 +428,8 @@ def _box_in_front_of_knees(run: _Solver, dynamics: Dynamics) -> bool:
     """Whether both end postures have the box's back face in front of the knee (less tolerance)."""
     half = run.task.box_width / 2
     for q in (run.q0, run.q1):
-        p = np.array(dynamics.points(q, np.zeros(5), np.zeros(5))[0])
-        knee, grip = p[0, POINT_INDEX["knee"]], p[0, POINT_INDEX["grip"]]
+        x = _points_at_rest(dynamics, q)[0]
+        knee, grip = x[POINT_INDEX["knee"]], x[POINT_INDEX["grip"]]
         if grip - half < knee + run.task.tolerance:
             return False
     return True

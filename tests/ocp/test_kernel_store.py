@@ -8,12 +8,11 @@ import pytest
 from liftsim.body.dynamics import dynamics_for
 from liftsim.body.model import load_model
 from liftsim.ocp import kernel_store
-from liftsim.ocp.problem import StageProblem
+from liftsim.ocp.problem import KERNEL_PARTS, StageProblem
 from liftsim.ocp.rules import Structure
 from liftsim.options import Constraints
 
 N = 4
-PARTS = ("value", "jac", "hess", "probes")
 
 
 @pytest.fixture()
@@ -41,7 +40,7 @@ def test_a_stored_problem_evaluates_like_a_built_one(store):
     loaded = StageProblem(dyn, _structure())  # a new instance: read from the file
     rng = np.random.default_rng(11)
     for key in ("stage", "last"):
-        for part in PARTS:
+        for part, _ in KERNEL_PARTS:
             a, b = built.kernel[key][part], loaded.kernel[key][part]
             args = _inputs(a, rng)
             for x, y in zip(a(*args) if a.n_out() > 1 else [a(*args)],
@@ -75,7 +74,7 @@ def test_a_damaged_file_is_rebuilt(store):
     built = StageProblem(dyn, _structure(layout_form="disjunction"))
     path = store / f"problem_{built.key}.casadi.gz"
     path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])  # a full disk, say
-    names = tuple(f"{k}{s}" for k in ("stage", "last") for s in ("", "_jac", "_hess", "_probes"))
+    names = tuple(k + s for k in ("stage", "last") for _, s in KERNEL_PARTS)
     assert kernel_store.load(built.key, names) is None
     again = StageProblem(dyn, _structure(layout_form="disjunction"))
     assert again.nw == built.nw
