@@ -15,7 +15,6 @@ expressed in the world frame (x forward, y left, z up).
 from __future__ import annotations
 
 import functools
-import hashlib
 from collections.abc import Sequence
 
 import casadi as ca
@@ -23,6 +22,7 @@ import numpy as np
 
 from liftsim.body import spatial as sp
 from liftsim.body.model import GRAVITY, POINT_NAMES
+from liftsim.body.numbers import BodyNumbers
 from liftsim.errors import ModelError
 
 
@@ -42,23 +42,24 @@ def joint_axis(joint: object) -> np.ndarray:
     return motion[3:] / np.linalg.norm(motion[3:])
 
 
-def _placement(se3: object) -> sp.Pair:
-    return ca.SX(ca.DM(np.array(se3.rotation))), ca.SX(ca.DM(np.array(se3.translation)))
-
-
 class Dynamics:
     """CasADi dynamics of a fixed-base, revolute-joint Pinocchio model.
 
     Build one per model with :func:`dynamics_for`; every ``casadi.Function`` is
-    built on first use and then reused.
+    built on first use and then reused. The model's numbers (offsets, masses,
+    inertias) are constants of the functions; :attr:`parametric` is the twin
+    whose functions take them as a last input ``body`` instead
+    (:mod:`liftsim.body.numbers`), the same for every subject of a template.
 
     Args:
         model: a ``pinocchio.Model`` whose joints are all revolute
         grip_frame: name of the frame where the payload and ``f_grip`` act
         point_frames: names of the frames whose kinematics are wanted
+        parametric: whether the numbers are an input (see :attr:`parametric`)
     """
 
-    def __init__(self, model: object, grip_frame: str, point_frames: Sequence[str]) -> None:
+    def __init__(self, model: object, grip_frame: str, point_frames: Sequence[str],
+                 parametric: bool = False) -> None:
         self.model = model
         self.nq = int(model.nq)
         if model.nv != self.nq or model.njoints != self.nq + 1:
@@ -70,29 +71,29 @@ class Dynamics:
         grip = model.frames[model.getFrameId(grip_frame)]
         self.grip_joint = int(grip.parentJoint)
         self.grip_point = np.array(grip.placement.translation)
+        self.numbers = BodyNumbers(model, (*self.point_frames, grip_frame))
+        self.is_parametric = parametric
+        self._body = ca.SX.sym("body", self.numbers.size) if parametric else None
+        self._nums = self.numbers.unpack(self._body)
 
     @functools.cached_property
-    def fingerprint(self) -> str:
-        """A hash of the body's numbers: joint placements, inertias, frames, limits.
+    def parametric(self) -> Dynamics:
+        """The twin whose functions take the body's numbers as a last input ``body``.
 
-        Equal fingerprints mean equal dynamics expressions, which is what lets a
-        built problem be stored and reused (:mod:`liftsim.ocp.kernel_store`).
+        Pass ``numbers.values`` of the subject's own :class:`Dynamics`; the twin of
+        any subject of the same template gives the same functions
+        (``numbers.template``).
         """
-        m = self.model
-        digest = hashlib.sha256()
-        parts = [np.asarray(self.parents, dtype=float)]
-        for i in range(m.njoints):
-            inertia = m.inertias[i]
-            parts += [m.jointPlacements[i].homogeneous, np.atleast_1d(inertia.mass),
-                      inertia.lever, inertia.inertia]
-        for frame in m.frames:
-            digest.update(f"{frame.name}:{int(frame.parentJoint)}".encode())
-            parts.append(frame.placement.homogeneous)
-        parts += [m.lowerPositionLimit, m.upperPositionLimit, m.velocityLimit]
-        for part in parts:
-            digest.update(np.ascontiguousarray(part, dtype=np.float64).tobytes())
-        digest.update(f"{self.grip_frame}|{','.join(self.point_frames)}".encode())
-        return digest.hexdigest()
+        if self.is_parametric:
+            return self
+        return Dynamics(self.model, self.grip_frame, self.point_frames, parametric=True)
+
+    def _function(self, name: str, inputs: list, outputs: list, names_in: list[str],
+                  names_out: list[str]) -> ca.Function:
+        """A named function, with the ``body`` input last in the parametric twin."""
+        if self._body is not None:
+            inputs, names_in = [*inputs, self._body], [*names_in, "body"]
+        return ca.Function(name, inputs, outputs, names_in, names_out)
 
     # -- the walk -----------------------------------------------------------------
     def _forward(self, q: ca.SX, v: ca.SX, a: ca.SX, base_acc: ca.SX) -> dict:
@@ -109,7 +110,8 @@ class Dynamics:
         for i in range(1, model.njoints):
             k = i - 1
             axis = ca.SX(ca.DM(self.axes[i]))
-            fixed = _placement(model.jointPlacements[i])
+            fixed = (ca.SX(ca.DM(np.array(model.jointPlacements[i].rotation))),
+                     ca.SX(self._nums.translation[i]))
             lim[i] = sp.compose(fixed, (sp.axis_rotation(self.axes[i], q[k]), zero))
             parent = self.parents[i]
             omi[i] = sp.compose(omi[parent], lim[i])
@@ -125,25 +127,17 @@ class Dynamics:
         """Backward pass: the wrench each joint transmits to its subtree, in its frame."""
         model = self.model
         fwd = self._forward(q, v, a, ca.SX(ca.DM([0.0, 0.0, GRAVITY])))
+        nums = self._nums
         forces: list = [None] * model.njoints
         for i in range(1, model.njoints):
-            inertia = model.inertias[i]
+            body = (nums.mass[i], nums.lever[i], nums.inertia[i])
             forces[i] = sp.add(
-                sp.inertia_times(
-                    inertia.mass, ca.DM(np.array(inertia.lever)), ca.DM(np.array(inertia.inertia)),
-                    fwd["acc"][i],
-                ),
-                sp.force_cross(
-                    fwd["vel"][i],
-                    sp.inertia_times(
-                        inertia.mass, ca.DM(np.array(inertia.lever)),
-                        ca.DM(np.array(inertia.inertia)), fwd["vel"][i],
-                    ),
-                ),
+                sp.inertia_times(*body, fwd["acc"][i]),
+                sp.force_cross(fwd["vel"][i], sp.inertia_times(*body, fwd["vel"][i])),
             )
         # The load is a point mass at the grip: its inertia adds to the hand's body.
         j = self.grip_joint
-        r = ca.DM(self.grip_point)
+        r = nums.frame[self.grip_frame]
         zero3 = ca.DM.zeros(3, 3)
         load_momentum = sp.inertia_times(m_load, r, zero3, fwd["vel"][j])
         load = sp.add(
@@ -174,8 +168,8 @@ class Dynamics:
         tau = ca.vertcat(*[
             ca.dot(ca.DM(self.axes[i]), forces[i][1]) for i in range(1, self.model.njoints)
         ])
-        return ca.Function("rnea", [q, v, a, m_load, f_grip], [tau],
-                           ["q", "v", "a", "m_load", "f_grip"], ["tau"])
+        return self._function("rnea", [q, v, a, m_load, f_grip], [tau],
+                              ["q", "v", "a", "m_load", "f_grip"], ["tau"])
 
     @functools.cached_property
     def joint_wrenches(self) -> ca.Function:
@@ -187,8 +181,8 @@ class Dynamics:
         q, v, a, m_load, f_grip = self._symbols()
         forces = self._wrenches(q, v, a, m_load, f_grip)
         wrench = ca.horzcat(*[ca.vertcat(*forces[i]) for i in range(1, self.model.njoints)])
-        return ca.Function("joint_wrenches", [q, v, a, m_load, f_grip], [wrench],
-                           ["q", "v", "a", "m_load", "f_grip"], ["wrench"])
+        return self._function("joint_wrenches", [q, v, a, m_load, f_grip], [wrench],
+                              ["q", "v", "a", "m_load", "f_grip"], ["wrench"])
 
     @functools.cached_property
     def joint_placements(self) -> ca.Function:
@@ -201,7 +195,7 @@ class Dynamics:
         fwd = self._forward(q, zero, zero, ca.SX.zeros(3))
         rot = ca.horzcat(*[fwd["omi"][i][0] for i in range(1, self.model.njoints)])
         pos = ca.horzcat(*[fwd["omi"][i][1] for i in range(1, self.model.njoints)])
-        return ca.Function("joint_placements", [q], [rot, pos], ["q"], ["R", "p"])
+        return self._function("joint_placements", [q], [rot, pos], ["q"], ["R", "p"])
 
     @functools.cached_property
     def points(self) -> ca.Function:
@@ -216,7 +210,7 @@ class Dynamics:
         for name in self.point_frames:
             frame = self.model.frames[self.model.getFrameId(name)]
             j = int(frame.parentJoint)
-            r = ca.DM(np.array(frame.placement.translation))
+            r = self._nums.frame[name]
             rot, pos = fwd["omi"][j]
             cols[0].append(pos + ca.mtimes(rot, r))
             if j == 0:
@@ -227,8 +221,8 @@ class Dynamics:
             cols[2].append(
                 ca.mtimes(rot, sp.point_classical_acceleration(fwd["vel"][j], fwd["acc"][j], r))
             )
-        return ca.Function("points", [q, v, a], [ca.horzcat(*c) for c in cols],
-                           ["q", "v", "a"], ["p", "pd", "pdd"])
+        return self._function("points", [q, v, a], [ca.horzcat(*c) for c in cols],
+                              ["q", "v", "a"], ["p", "pd", "pdd"])
 
     @functools.lru_cache(maxsize=8)  # noqa: B019 - one Dynamics per model, kept for its life
     def positions(self, names: tuple[str, ...]) -> ca.Function:
@@ -240,8 +234,9 @@ class Dynamics:
         for name in names:
             frame = self.model.frames[self.model.getFrameId(name)]
             rot, pos = fwd["omi"][int(frame.parentJoint)]
-            cols.append(pos + ca.mtimes(rot, ca.DM(np.array(frame.placement.translation))))
-        return ca.Function("positions_" + "_".join(names), [q], [ca.horzcat(*cols)], ["q"], ["p"])
+            cols.append(pos + ca.mtimes(rot, self._frame_offset(name)))
+        return self._function("positions_" + "_".join(names), [q], [ca.horzcat(*cols)],
+                              ["q"], ["p"])
 
     @functools.cached_property
     def com(self) -> ca.Function:
@@ -255,17 +250,41 @@ class Dynamics:
         fwd = self._forward(q, zero, zero, ca.SX.zeros(3))
         moment = ca.SX.zeros(3)
         total = 0.0
+        nums = self._nums
         for i in range(self.model.njoints):
-            inertia = self.model.inertias[i]
             rot, pos = fwd["omi"][i]
-            moment += inertia.mass * (pos + ca.mtimes(rot, ca.DM(np.array(inertia.lever))))
-            total += inertia.mass
+            moment += nums.mass[i] * (pos + ca.mtimes(rot, nums.lever[i]))
+            total += nums.mass[i]
         rot, pos = fwd["omi"][self.grip_joint]
-        grip = pos + ca.mtimes(rot, ca.DM(self.grip_point))
+        grip = pos + ca.mtimes(rot, nums.frame[self.grip_frame])
         body = moment / total
         with_load = (moment + m_load * grip) / (total + m_load)
-        return ca.Function("com", [q, m_load], [body, with_load], ["q", "m_load"],
-                           ["c_body", "c_total"])
+        return self._function("com", [q, m_load], [body, with_load], ["q", "m_load"],
+                              ["c_body", "c_total"])
+
+    def _frame_offset(self, name: str) -> ca.SX:
+        """A frame's offset in its joint frame: a body number for the marked frames."""
+        if name in self._nums.frame:
+            return self._nums.frame[name]
+        frame = self.model.frames[self.model.getFrameId(name)]
+        return ca.DM(np.array(frame.placement.translation))
+
+    @functools.cached_property
+    def feet(self) -> ca.Function:
+        """``(mass, com_x, heel_x, toe_x) = feet()``: the fixed base's numbers.
+
+        Its mass [kg] and centre-of-mass x [m], and the x [m] of the frames
+        ``heel`` and ``toe`` on it (the support of :mod:`liftsim.analysis.balance`).
+        """
+        xs = []
+        for name in ("heel", "toe"):
+            frame = self.model.frames[self.model.getFrameId(name)]
+            if frame.parentJoint != 0:
+                raise ModelError(f"frame {name!r} is not on the fixed base")
+            xs.append(self._frame_offset(name)[0])
+        outs = [ca.SX(self._nums.mass[0]), ca.SX(self._nums.lever[0][0]), ca.SX(xs[0]),
+                ca.SX(xs[1])]
+        return self._function("feet", [], outs, [], ["mass", "com_x", "heel_x", "toe_x"])
 
 
 @functools.lru_cache(maxsize=64)

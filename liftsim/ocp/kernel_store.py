@@ -5,14 +5,15 @@ big SX graphs: the stage's moments at node, midpoint and layout samples, their
 exact Jacobian and Lagrangian Hessian, each made into a ``casadi.Function``
 with common-subexpression elimination (about 1.2 s per problem on the 2-core
 reference machine). Those functions depend only on the problem's shape, the
-body's numbers and liftsim's own code, so they are saved once, serialized, and
-read back by later processes (about a tenth of the time).
+body's template (not its numbers, which are parameters) and liftsim's own
+code, so they are saved once, serialized, and read back by later processes
+(about a tenth of the time), for any subject.
 
 The key hashes everything the functions depend on:
 
 * the source of every module that writes them (:data:`SOURCES`), so an edit to
   a rule, the dynamics or the strength model never meets a stale file;
-* the body (:meth:`liftsim.body.dynamics.Dynamics.fingerprint`);
+* the body's template (:attr:`liftsim.body.numbers.BodyNumbers.template`);
 * the problem's :class:`~liftsim.ocp.rules.Structure`;
 * the CasADi version.
 
@@ -46,8 +47,8 @@ log = logging.getLogger(__name__)
 _ROOT = Path(__file__).resolve().parent.parent
 #: The modules whose code shapes the stage kernels (paths under ``liftsim/``).
 SOURCES: tuple[str, ...] = (
-    "ocp/problem.py", "ocp/rules.py", "ocp/motion.py", "body/dynamics.py", "body/spatial.py",
-    "body/strength.py", "body/outline.py", "body/model.py", "analysis/balance.py", "options.py",
+    "ocp/problem.py", "ocp/rules.py", "ocp/motion.py", "body/dynamics.py", "body/numbers.py",
+    "body/spatial.py", "body/strength.py", "body/outline.py", "body/model.py", "options.py",
 )
 _FORMAT = "liftsim-problem-1"
 _SEPARATOR = "\n\0\n"  # never inside a serialized function (printable text)
@@ -67,7 +68,7 @@ def problem_key(body: str, structure: object) -> str:
     """The key of one problem's kernels.
 
     Args:
-        body: the body's fingerprint (:meth:`Dynamics.fingerprint`)
+        body: the body's template hash (:attr:`BodyNumbers.template`)
         structure: the problem's shape (its ``repr`` is hashed; a frozen dataclass)
     """
     digest = hashlib.sha256()

@@ -21,8 +21,9 @@ the NLP maps them over the stages and places the blocks in its sparse
 matrices, and :func:`liftsim.ocp.oracle.nlp_oracle` compiles the whole oracle
 with those exact derivatives into one cached library (CasADi's virtual machine
 where no compiler exists). The problem is parametric in the task (lift time,
-load, box, table, strengths, body size), so one built solver serves every task
-of the same shape.
+load, box, table, strengths) and in the body's numbers (segment lengths,
+masses, inertias: :mod:`liftsim.body.numbers`), so one built solver serves every
+task and every subject of the same shape.
 """
 
 from __future__ import annotations
@@ -35,7 +36,6 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from liftsim.analysis.balance import _feet, support
 from liftsim.body.dynamics import Dynamics
 from liftsim.body.model import GRAVITY
 from liftsim.body.strength import strength_expressions
@@ -44,7 +44,8 @@ from liftsim.ocp.motion import advance
 from liftsim.ocp.oracle import NlpDerivatives, nlp_oracle, place_blocks
 from liftsim.ocp.rules import INF, RULES, Group, Stage, Structure, Variable
 
-#: Parameter vector layout (name, size).
+#: Parameter vector layout (name, size) of the task; the body's numbers
+#: (``Dynamics.numbers.values``) follow as ``body``.
 PARAMS = (
     ("duration", 1), ("load", 1), ("box_width", 1), ("box_height", 1),
     ("table_edge", 1), ("table_top", 1), ("table_underside", 1), ("tolerance", 1),
@@ -60,13 +61,24 @@ POINTS = ("grip", "ankle", "knee", "hip", "shoulder", "head")
 KERNEL_PARTS = (("value", ""), ("jac", "_jac"), ("hess", "_hess"), ("probes", "_probes"))
 
 
-def unpack_params(p: ca.SX) -> dict[str, ca.SX]:
-    """The parameter vector split by name."""
+#: Length of the task's part of the parameter vector.
+TASK_PARAMS = sum(size for _, size in PARAMS)
+
+
+def unpack_params(p: ca.SX | np.ndarray) -> dict:
+    """The parameter vector split by name, the body's numbers last as ``body``."""
     out, offset = {}, 0
     for name, size in PARAMS:
         out[name] = p[offset:offset + size]
         offset += size
+    out["body"] = p[offset:]
     return out
+
+
+def parameter_vector(values: dict) -> np.ndarray:
+    """The parameter vector of values by name (:data:`PARAMS`, then ``body``)."""
+    return np.concatenate([np.atleast_1d(np.asarray(values[name], float))
+                           for name in (*(n for n, _ in PARAMS), "body")])
 
 
 @dataclass(frozen=True)
@@ -114,12 +126,10 @@ class StageProblem:
     def __init__(self, dynamics: Dynamics, structure: Structure) -> None:
         start = _time.perf_counter()
         self.structure = structure
-        self.dynamics = dynamics
+        self.dynamics = dynamics.parametric
         self.n = structure.intervals
         self.m = structure.samples_between_nodes
-        self.np = sum(size for _, size in PARAMS)
-        self._heel, self._toe = support(dynamics)
-        self._feet = _feet(dynamics)
+        self.np = TASK_PARAMS + self.dynamics.numbers.size
         self._kernels()
         self._nlp()
         self.build_time = _time.perf_counter() - start
@@ -127,28 +137,28 @@ class StageProblem:
     # -- one stage --------------------------------------------------------------------
     def _kinetic(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, par: dict) -> dict:
         """Moments, strengths and the balance rows at one instant."""
-        dyn = self.dynamics
-        wrench = dyn.joint_wrenches(q, qd, qdd, par["load"], ca.DM.zeros(3))
+        dyn, body = self.dynamics, par["body"]
+        wrench = dyn.joint_wrenches(q, qd, qdd, par["load"], ca.DM.zeros(3), body)
         tau = ca.vertcat(*[ca.dot(ca.DM(dyn.axes[i + 1]), wrench[3:6, i]) for i in range(NQ)])
         s_f, s_e = strength_expressions(self.structure.strength_model, par["strength_flexion"],
                                         par["strength_extension"], q, qd)
         # Ground reaction on the feet (liftsim.analysis.balance): heel + margin <= CoP <=
         # toe - margin, multiplied through by the vertical load, in units of m g H.
-        rot, pos = dyn.joint_placements(q)
+        rot, pos = dyn.joint_placements(q, body)
         f = ca.mtimes(rot[:, 0:3], wrench[0:3, 0])
         n = ca.mtimes(rot[:, 0:3], wrench[3:6, 0])
-        mass, com = self._feet
+        mass, com_x, heel, toe = dyn.feet(body)
         weight = mass * GRAVITY
         f_z = f[2] + weight
-        n_y = n[1] + pos[2, 0] * f[0] - pos[0, 0] * f[2] - com[0] * weight
+        n_y = n[1] + pos[2, 0] * f[0] - pos[0, 0] * f[2] - com_x * weight
         margin = par["stability_margin"]
-        balance = ca.vertcat(-n_y - (self._heel + margin) * f_z,
-                             (self._toe - margin) * f_z + n_y) / par["mgh"]
+        balance = ca.vertcat(-n_y - (heel + margin) * f_z,
+                             (toe - margin) * f_z + n_y) / par["mgh"]
         return {"q": q, "qd": qd, "qdd": qdd, "tau": tau, "s_f": s_f, "s_e": s_e,
                 "balance": balance}
 
-    def _points(self, q: ca.SX) -> dict:
-        p = self.dynamics.positions(POINTS)(q)
+    def _points(self, q: ca.SX, body: ca.SX) -> dict:
+        p = self.dynamics.positions(POINTS)(q, body)
         return {name: (p[0, i], p[2, i]) for i, name in enumerate(POINTS)}
 
     def _stage(self, terminal: bool) -> dict:
@@ -161,13 +171,13 @@ class StageProblem:
         q, qd, qdd = base[0:NQ], base[NQ:2 * NQ], base[2 * NQ:]
         jerk = None if terminal else ca.SX.sym("jerk", NQ)
         node = self._kinetic(q, qd, qdd, par)
-        mid, samples = None, [{"q": q, "points": self._points(q)}]
+        mid, samples = None, [{"q": q, "points": self._points(q, par["body"])}]
         if not terminal:
             mid = self._kinetic(*advance(q, qd, qdd, jerk, h / 2), par)
             for j in range(1, self.m + 1):
                 qs = advance(q, qd, qdd, jerk, h * j / (self.m + 1))[0]
-                samples.append({"q": qs, "points": self._points(qs)})
-        cg = self.dynamics.com(q, par["load"])[1][[0, 2]]
+                samples.append({"q": qs, "points": self._points(qs, par["body"])})
+        cg = self.dynamics.com(q, par["load"], par["body"])[1][[0, 2]]
         s = Stage(st, par, h, terminal, node, mid, samples, cg, jerk)
         # The previous interval's jerk, carried as a state, so that its change is a
         # stage term (the jerk-change weight of the criterion).
@@ -235,7 +245,7 @@ class StageProblem:
         most of a build, come from :mod:`liftsim.ocp.kernel_store` when this
         shape and body were built before.
         """
-        self.key = kernel_store.problem_key(self.dynamics.fingerprint, self.structure)
+        self.key = kernel_store.problem_key(self.dynamics.numbers.template, self.structure)
         names = tuple(key + suffix for key in ("stage", "last") for _, suffix in KERNEL_PARTS)
         stored = kernel_store.load(self.key, names)
         self.kernel = {}
@@ -574,10 +584,7 @@ class StageProblem:
     def effort(self, w: np.ndarray, params: np.ndarray) -> float:
         """The paper's effort at w, whatever the criterion: Simpson's rule of sum (M/S)^2 [s]."""
         m = self.unpack(w)
-        par = {name: np.asarray(v, float) for name, v in zip(
-            [n for n, _ in PARAMS], np.split(np.asarray(params, float),
-                                             np.cumsum([s for _, s in PARAMS])[:-1]),
-            strict=True)}
+        par = unpack_params(np.asarray(params, float))
         h = float(par["duration"][0]) / self.n
         q, qd, qdd, jerk = m["q"], m["qd"], m["qdd"], m["jerk"]
         mid = advance(q[:-1], qd[:-1], qdd[:-1], jerk, h / 2)
@@ -586,7 +593,7 @@ class StageProblem:
             count = q_.shape[0]
             tau = np.array(self.dynamics.rnea.map(count)(q_.T, qd_.T, qdd_.T,
                                                          float(par["load"][0]),
-                                                         np.zeros(3))).T
+                                                         np.zeros(3), par["body"])).T
             s_f, s_e = strength_expressions(self.structure.strength_model,
                                             ca.DM(par["strength_flexion"]),
                                             ca.DM(par["strength_extension"]),
@@ -598,8 +605,21 @@ class StageProblem:
         return float(h / 6 * (nodes[0] + nodes[-1] + 2 * nodes[1:-1].sum() + 4 * mids.sum()))
 
 
-@functools.lru_cache(maxsize=16)
+#: Built problems by (body template, structure), the oldest dropped beyond the limit.
+_BUILT: dict[tuple[str, Structure], StageProblem] = {}
+_MAX_BUILT = 16
+
+
 def problem_for(dynamics: Dynamics, structure: Structure) -> StageProblem:
-    """Return the built problem of this shape, building it on first use."""
-    return StageProblem(dynamics, structure)
+    """Return the built problem of this shape, building it on first use.
+
+    Every subject of the same body template shares it: the body's numbers are
+    parameters (``parameter_vector``'s ``body``).
+    """
+    key = (dynamics.numbers.template, structure)
+    if key not in _BUILT:
+        if len(_BUILT) >= _MAX_BUILT:
+            del _BUILT[next(iter(_BUILT))]
+        _BUILT[key] = StageProblem(dynamics, structure)
+    return _BUILT[key]
 

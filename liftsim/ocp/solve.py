@@ -39,7 +39,7 @@ from liftsim.ocp import schedule as sched
 from liftsim.ocp.assemble import assemble
 from liftsim.ocp.motion import minimum_jerk
 from liftsim.ocp.motion import sample as sample_motion
-from liftsim.ocp.problem import PARAMS, StageProblem, problem_for
+from liftsim.ocp.problem import StageProblem, parameter_vector, problem_for
 from liftsim.ocp.rules import Structure, obstacle_segments
 from liftsim.ocp.sensitivity import sensitivity
 from liftsim.ocp.settings import solver_options, status_of
@@ -127,7 +127,7 @@ def _segment_clearance(a: np.ndarray, b: np.ndarray, centre: np.ndarray,
 
 def parameter_values(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
                      q0: np.ndarray, q1: np.ndarray) -> dict:
-    """The task's parameters by name (see :data:`liftsim.ocp.problem.PARAMS`)."""
+    """The task's and the body's parameters by name (see :data:`liftsim.ocp.problem.PARAMS`)."""
     s_f, s_e = subject.strengths()
     table = task.table
     cg0 = np.array(dynamics.com(q0, task.load)[1]).ravel()
@@ -147,12 +147,8 @@ def parameter_values(subject: Subject, task: Task, options: Options, dynamics: D
         "cg_margin": options.cg_margin, "mgh": subject.mass * GRAVITY * subject.height,
         "stability_margin": options.stability_margin, "cg_start_x": cg0[0], "cg_end_z": cg1[2],
         "height": subject.height, "head_axis": head_axis, "jerk_weight": options.jerk_weight,
-        "jerk_change_weight": options.jerk_change_weight,
+        "jerk_change_weight": options.jerk_change_weight, "body": dynamics.numbers.values,
     }
-
-
-def _vector(values: dict) -> np.ndarray:
-    return np.concatenate([np.atleast_1d(np.asarray(values[name], float)) for name, _ in PARAMS])
 
 
 @dataclass(frozen=True)
@@ -497,7 +493,7 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
         _check_static_strength(subject, task, dynamics, q0, q1)
     values = parameter_values(subject, task, options, dynamics, q0, q1)
     _check_body_clearance(options, task, dynamics, values, q0, q1)
-    params = _vector(values)
+    params = parameter_vector(values)
     run = _Solver(subject, task, options, q0, q1, params, progress)
     build_time = _time.perf_counter() - t_build
 

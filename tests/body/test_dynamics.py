@@ -412,3 +412,26 @@ def test_non_revolute_models_are_refused():
     model.addFrame(pin.Frame("rim", 1, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
     with pytest.raises(ModelError):
         Dynamics(model, "rim", ("rim",))
+
+
+def test_parametric_twin_equals_each_subjects_own_functions():
+    """One parametric function serves every subject of the template, to the last bit."""
+    from liftsim.body.model import load_model
+
+    rng = np.random.default_rng(21)
+    bodies = [dynamics_for(load_model(h, m)) for h, m in ((1.8, 96.8), (1.52, 47.0))]
+    twin = bodies[0].parametric
+    assert bodies[1].parametric.numbers.template == twin.numbers.template
+    for dyn in bodies:
+        body = dyn.numbers.values
+        for _ in range(5):
+            q, v, a = rng.uniform(-1.5, 1.5, (3, 5))
+            load, force = rng.uniform(0, 20), rng.normal(size=3)
+            np.testing.assert_allclose(twin.rnea(q, v, a, load, force, body),
+                                       dyn.rnea(q, v, a, load, force), rtol=1e-13, atol=1e-12)
+            for x, y in zip(twin.points(q, v, a, body), dyn.points(q, v, a), strict=True):
+                np.testing.assert_allclose(x, y, rtol=1e-13, atol=1e-13)
+            for x, y in zip(twin.com(q, load, body), dyn.com(q, load), strict=True):
+                np.testing.assert_allclose(x, y, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose([float(x) for x in twin.feet.call([body])],
+                                   [float(x) for x in dyn.feet.call([])])

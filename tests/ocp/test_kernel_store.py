@@ -51,20 +51,22 @@ def test_a_stored_problem_evaluates_like_a_built_one(store):
     assert [g.name for g in loaded.groups] == [g.name for g in built.groups]
 
 
-def test_the_key_follows_shape_body_and_code(store, monkeypatch):
+def test_the_key_follows_shape_template_and_code(store, monkeypatch):
     dyn = dynamics_for(load_model(1.8, 96.8))
-    key = kernel_store.problem_key(dyn.fingerprint, _structure())
-    assert key == kernel_store.problem_key(dyn.fingerprint, _structure())
-    other_body = dynamics_for(load_model(1.6, 60.0)).fingerprint
-    assert other_body != dyn.fingerprint
-    assert kernel_store.problem_key(other_body, _structure()) != key
-    assert kernel_store.problem_key(dyn.fingerprint, _structure(intervals=N + 1)) != key
+    template = dyn.numbers.template
+    key = kernel_store.problem_key(template, _structure())
+    assert key == kernel_store.problem_key(template, _structure())
+    # Another subject of the same template shares the kernels (its numbers are parameters).
+    other = dynamics_for(load_model(1.6, 60.0)).numbers
+    assert other.template == template
+    assert not np.allclose(other.values, dyn.numbers.values)
+    assert kernel_store.problem_key(template, _structure(intervals=N + 1)) != key
     assert kernel_store.problem_key(
-        dyn.fingerprint, _structure(constraints=Constraints().without("box_head"))) != key
+        template, _structure(constraints=Constraints().without("box_head"))) != key
     kernel_store.source_digest.cache_clear()
     monkeypatch.setattr(kernel_store, "SOURCES", (*kernel_store.SOURCES, "ocp/solve.py"))
     try:
-        assert kernel_store.problem_key(dyn.fingerprint, _structure()) != key
+        assert kernel_store.problem_key(template, _structure()) != key
     finally:
         kernel_store.source_digest.cache_clear()
 

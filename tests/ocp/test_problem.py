@@ -13,11 +13,11 @@ from liftsim.ocp.rules import Structure
 from liftsim.options import Constraints
 
 N = 4
+DYN = dynamics_for(load_model(1.8, 96.8))
 
 
 def _problem(form: str) -> StageProblem:
-    dyn = dynamics_for(load_model(1.8, 96.8))
-    return StageProblem(dyn, Structure(N, 1, Constraints(), True, True, layout_form=form))
+    return StageProblem(DYN, Structure(N, 1, Constraints(), True, True, layout_form=form))
 
 
 @pytest.fixture(scope="module", params=["modes", "disjunction"])
@@ -26,7 +26,7 @@ def problem(request):
 
 
 def _point(problem: StageProblem, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    from liftsim.ocp.problem import PARAMS
+    from liftsim.ocp.problem import parameter_vector
 
     w = rng.uniform(-0.5, 0.5, problem.nw)
     values = {"duration": [2.0], "load": [8.0], "box_width": [0.3], "box_height": [0.3],
@@ -35,8 +35,8 @@ def _point(problem: StageProblem, rng: np.random.Generator) -> tuple[np.ndarray,
               "strength_extension": [500, 600, 600, 250, 140], "cg_margin": [0.005],
               "mgh": [1700.0], "stability_margin": [0.02], "cg_start_x": [0.05],
               "cg_end_z": [1.0], "height": [1.8], "head_axis": [0.75], "jerk_weight": [0.3],
-              "jerk_change_weight": [0.2]}
-    p = np.concatenate([np.asarray(values[name], float) for name, _ in PARAMS])
+              "jerk_change_weight": [0.2], "body": DYN.numbers.values}
+    p = parameter_vector(values)
     return w, p
 
 
