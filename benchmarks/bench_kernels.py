@@ -15,7 +15,7 @@ Three tables:
    the solvers use, mapped over the nodes, SX virtual machine against compiled
    (median of ``--reps`` x 50 calls).
 2. flags: build time of the kernel library and evaluation per node at -O0 to -O3
-   (single builds; what chose ``kernels.FLAGS``).
+   (single builds; what chose ``kernels.OPTIMISATION``).
 3. NLP: every variant in fresh processes, first with an empty cache (cold),
    then ``--reps`` times with the cache it left (warm): set-up (stage functions,
    NLP graph, compile or load, nlpsol) [s], libraries built, iterations,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -9,6 +10,12 @@ from helpers import PAPER_NO_TABLE_TOML, PAPER_TOML, SUBJECT_IDS, SUBJECTS
 
 from liftsim.body.dynamics import dynamics_for
 from liftsim.body.model import load_model
+
+# The suite solves many problem shapes a few times each: -O0 builds each shape's
+# kernels about 7x faster than the default -O1 and evaluates them about 3x slower,
+# which on a fresh machine (an empty kernel cache) is the cheaper side by far.
+# Set for the whole run, so the CLI and notebook subprocesses share the cache.
+os.environ.setdefault("LIFTSIM_CFLAGS", "-O0")
 
 
 @pytest.fixture(scope="session", params=SUBJECTS, ids=SUBJECT_IDS)

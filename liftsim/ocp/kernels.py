@@ -13,6 +13,9 @@ Environment:
     ``LIFTSIM_CACHE_DIR``: the cache folder (default
     ``$XDG_CACHE_HOME/liftsim/kernels``, else ``~/.cache/liftsim/kernels``).
     ``LIFTSIM_NO_COMPILE=1``: never compile; every function is returned as is.
+    ``LIFTSIM_CFLAGS``: the optimisation flags (default ``-O1``). ``-O0`` builds
+    about 7x faster and evaluates about 3x slower: the test suite's choice, where
+    many problem shapes are each solved a few times.
     ``CC``: the C compiler (default: the first of cc, gcc, clang on the PATH).
 
 Concurrency: a library is written to a temporary file in the cache folder and
@@ -76,8 +79,11 @@ log = logging.getLogger(__name__)
 
 ENV_CACHE_DIR = "LIFTSIM_CACHE_DIR"
 ENV_NO_COMPILE = "LIFTSIM_NO_COMPILE"
+ENV_CFLAGS = "LIFTSIM_CFLAGS"
 #: -O1: as fast as -O2 and -O3 on the RNEA kernels (within noise) and 30 % quicker to build.
-FLAGS: tuple[str, ...] = ("-O1", "-fPIC", "-shared")
+OPTIMISATION: tuple[str, ...] = ("-O1",)
+#: What every shared library needs.
+_LINK = ("-fPIC", "-shared")
 #: A build that takes longer is abandoned (and the function evaluated by the VM) [s].
 COMPILE_TIMEOUT = 900.0
 #: Part of every key: bump it when the set of generated functions changes.
@@ -157,8 +163,14 @@ def kernel_functions(function: ca.Function, derivatives: bool = True) -> list[ca
     return [function, function.forward(1), adjoint, adjoint.forward(1)]
 
 
+def compile_flags() -> tuple[str, ...]:
+    """The compiler flags: ``LIFTSIM_CFLAGS`` (else :data:`OPTIMISATION`), then -fPIC -shared."""
+    chosen = tuple(shlex.split(os.environ.get(ENV_CFLAGS, "")))
+    return (chosen or OPTIMISATION) + _LINK
+
+
 def cache_key(functions: Sequence[ca.Function], derivatives: bool, compiler: Compiler,
-              flags: Sequence[str] = FLAGS, fingerprint: str | None = None) -> str:
+              flags: Sequence[str] | None = None, fingerprint: str | None = None) -> str:
     """Hex digest of everything a library of ``functions`` depends on.
 
     The derivatives are not serialized: CasADi derives them deterministically
@@ -166,6 +178,7 @@ def cache_key(functions: Sequence[ca.Function], derivatives: bool, compiler: Com
     replaces the serialized functions (their signatures stay in the key).
     """
     digest = hashlib.sha256()
+    flags = compile_flags() if flags is None else flags
     bodies = [fingerprint] if fingerprint is not None else [f.serialize() for f in functions]
     for part in (_LAYOUT, ca.__version__, compiler.identity, " ".join(flags), str(derivatives),
                  *(str(f) for f in functions), *bodies):
@@ -264,7 +277,7 @@ def _build(members: list[ca.Function], library: Path, compiler: Compiler) -> Non
             generator.add(member)
         generator.generate(tmp + os.sep)
         target = Path(tmp) / library.name
-        result = subprocess.run([*compiler.command, *FLAGS, source, "-o", str(target)],
+        result = subprocess.run([*compiler.command, *compile_flags(), source, "-o", str(target)],
                                 cwd=tmp, capture_output=True, text=True,
                                 timeout=COMPILE_TIMEOUT)
         if result.returncode != 0:

@@ -245,3 +245,16 @@ def test_a_build_clears_folders_that_killed_builds_left_behind(tmp_path):
     x = ca.SX.sym("x")
     kernels.compiled(ca.Function("tiny", [x], [x**2]), cache_dir=tmp_path)
     assert not old.exists() and recent.exists()
+
+
+@needs_compiler
+def test_cflags_choose_the_optimisation_and_enter_the_key(monkeypatch):
+    compiler = kernels.find_compiler()
+    x = ca.SX.sym("x")
+    one = ca.Function("k", [x], [2 * x])
+    monkeypatch.setenv(kernels.ENV_CFLAGS, "")
+    assert kernels.compile_flags() == (*kernels.OPTIMISATION, "-fPIC", "-shared")
+    default = kernels.cache_key([one], True, compiler)
+    monkeypatch.setenv(kernels.ENV_CFLAGS, "-O2 -march=native")
+    assert kernels.compile_flags() == ("-O2", "-march=native", "-fPIC", "-shared")
+    assert kernels.cache_key([one], True, compiler) != default
