@@ -35,7 +35,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     try:
         result = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
                            table_format=args.format, save_solutions=args.save_solutions,
-                           warm_start=args.warm_start, progress=not args.no_progress)
+                           warm_start=args.warm_start, progress=not args.no_progress,
+                           rescue=not args.no_rescue)
     except ImportError as exc:
         print(f"liftsim: {exc}", file=sys.stderr)
         return EXIT_INPUT
@@ -91,6 +92,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "(fewer iterations; may reach another local optimum)")
     p.add_argument("--intervals", type=int_in(4, 1000, "options.intervals"), default=None,
                    help="override options.intervals in every case (changes the case ids)")
+    p.add_argument("--no-rescue", action="store_true",
+                   help="do not retry the cases the solver failed on from their nearest "
+                        "solved cases (done by default after the first pass)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--plot", default=None, metavar="PNG",
                    help="write a heat map over the first two grid axes")

@@ -461,7 +461,7 @@ def _cold_stages(run: _Solver, dynamics: Dynamics) -> _Stage:
 
 def solve(subject: Subject, task: Task, options: Options | None = None,
           progress: Progress | None = None,
-          initial_guess: Solution | str | None = None) -> Solution:
+          initial_guess: Solution | str | None = None, cold_fallback: bool = True) -> Solution:
     """Predict the lift that minimises total muscular effort.
 
     Args:
@@ -476,6 +476,9 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
             fails. Without one, a cold start that fails is retried from the
             library's nearest lift. The solution says where it started in
             ``extra["warm_start"]``.
+        cold_fallback: whether a failed start from ``initial_guess`` runs the
+            cold stages (False: the failed warm result is returned, as a sweep's
+            rescue wants when it tries several neighbours in turn)
 
     Returns:
         The :class:`Solution`; check ``solution.success``. Bad input raises
@@ -484,6 +487,8 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
         posture) raises :class:`~liftsim.errors.InfeasibleError`.
     """
     _check_arguments(subject, task, options, progress, initial_guess)
+    if not isinstance(cold_fallback, bool):
+        raise InputError("cold_fallback", cold_fallback, "True or False")
     options = options or Options()
     t_build = _time.perf_counter()
     human = load_model(subject.height, subject.mass)
@@ -506,7 +511,7 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     if guess is not None:
         result = _warm_stages(run, dynamics, guess)
         origin["used"] = result.success
-    if (result is None or not result.success) and not run.out_of_time():
+    if (result is None or (not result.success and cold_fallback)) and not run.out_of_time():
         result = _cold_stages(run, dynamics)
         if not result.success and origin is None and not run.out_of_time():
             # A cold start can stall in the disjunctions (a table at chest height, say)

@@ -19,7 +19,7 @@ from collections import Counter, deque
 from collections.abc import Mapping
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,7 @@ from liftsim._optional import require
 from liftsim._validation import check_int
 from liftsim.errors import InputError
 from liftsim.sweep.cases import Case, Sweep
+from liftsim.sweep.neighbours import rescue_sources, warm_sources
 from liftsim.sweep.store import (
     FINAL_STATUSES,
     ResultStore,
@@ -135,52 +136,6 @@ class SweepSummary:
                 f" ({self.cases_per_s:.2f} cases/s, {self.mean_case_time_s:.2f} s per case)")
 
 
-def _numbers(value: Any) -> list[float] | None:
-    """A number, or a list of numbers (a box position), as floats; None otherwise."""
-    items = value if isinstance(value, (list, tuple)) else [value]
-    if any(isinstance(v, (bool, str)) or v is None for v in items):
-        return None
-    try:
-        return [float(v) for v in items]
-    except (TypeError, ValueError):
-        return None
-
-
-def warm_sources(sweep: Sweep) -> dict[str, str | None]:
-    """Each case's warm-start source: its nearest case earlier in the sweep order.
-
-    Distance over the grid axes (or every varied field without a grid): numbers,
-    and each component of a list of numbers, in grid steps of their field; other
-    values count 0 when equal, 1 when not. Ties go to the earlier case. The
-    choice depends on the sweep alone, never on which case happened to finish first.
-    """
-    import numpy as np
-
-    cases = [c for c in sweep.cases if not c.error]
-    columns, codes = [], []
-    for name in sweep.axes or sweep.varied:
-        values = [dict(c.values).get(name) for c in cases]
-        vectors = [_numbers(v) for v in values]
-        if vectors and all(v is not None and len(v) == len(vectors[0]) for v in vectors):
-            for column in np.array(vectors, dtype=float).T:
-                steps = np.diff(np.unique(column))
-                columns.append(column / (steps.min() if steps.size else 1.0))
-        else:
-            labels = [repr(v) for v in values]
-            codes.append(np.unique(labels, return_inverse=True)[1])
-    x = np.column_stack(columns) if columns else np.zeros((len(cases), 0))
-    c = np.column_stack(codes) if codes else np.zeros((len(cases), 0), dtype=int)
-    sources: dict[str, str | None] = {}
-    for k, case in enumerate(cases):
-        if k == 0:
-            sources[case.case_id] = None
-            continue
-        distance = ((x[:k] - x[k]) ** 2).sum(axis=1) + (c[:k] != c[k]).sum(axis=1)
-        # Rounded, so that 0.2 and 0.19999999999999996 m are the same step.
-        sources[case.case_id] = cases[int(np.argmin(np.round(distance, 9)))].case_id
-    return sources
-
-
 def _next_case(todo: deque, sources: Mapping[str, str | None], waiting: set[str]) -> Case | None:
     """The first case whose warm-start source (if any) has finished; None if none is ready."""
     for k, case in enumerate(todo):
@@ -195,6 +150,7 @@ class _Runner:
 
     def __init__(self, executor: Any, workers: int | None, scheduler: str | None) -> None:
         self.client = None
+        self.closed = False
         self.owned = executor is None and not scheduler
         self.workers = (os.cpu_count() or 1) if workers is None else workers
         if executor is not None and hasattr(executor, "get_executor"):
@@ -228,9 +184,12 @@ class _Runner:
 
     def restart(self) -> None:
         self.close(cancel=True)
-        self.executor = self._pool()
+        self.executor, self.closed = self._pool(), False
 
     def close(self, cancel: bool) -> None:
+        if self.closed:
+            return
+        self.closed = True
         if self.owned:
             processes = list(getattr(self.executor, "_processes", {}) or {})
             self.executor.shutdown(wait=not cancel, cancel_futures=cancel)
@@ -248,7 +207,8 @@ class _Runner:
 def run_sweep(sweep: Sweep, out: str | Path, *, executor: Any = None, workers: int | None = None,
               scheduler: str | None = None, table_format: str = "csv",
               save_solutions: bool = False, warm_start: bool = False, progress: bool = True,
-              max_in_flight: int | None = None, table_every_s: float = 2.0) -> SweepResult:
+              max_in_flight: int | None = None, table_every_s: float = 2.0,
+              rescue: bool = True) -> SweepResult:
     """Run every case not yet finished in ``out``; resumes an earlier run of the same folder.
 
     Args:
@@ -269,6 +229,10 @@ def run_sweep(sweep: Sweep, out: str | Path, *, executor: Any = None, workers: i
         progress: show a progress bar (tqdm) on stderr
         max_in_flight: cases submitted at once (default two per worker)
         table_every_s: the table is rewritten at most this often while running [s]
+        rescue: after the pass over every case, retry each case the solver failed
+            on from its nearest solved cases (:func:`~liftsim.sweep.neighbours.rescue_sources`),
+            warm only; a success replaces the failure and names its source in
+            ``warm_start_from``, a failure keeps the first result and says so
 
     Returns:
         The table and the summary. Ctrl-C stops the run after recording every
@@ -295,43 +259,107 @@ def run_sweep(sweep: Sweep, out: str | Path, *, executor: Any = None, workers: i
             store.unlock()
         raise
     try:
-        return _run(sweep, store, runner, started, save_solutions, warm_start, progress,
-                    max_in_flight, table_every_s)
+        passes = _Passes(save_solutions or warm_start, progress, max_in_flight, table_every_s)
+        result = _run(sweep, store, runner, started, passes, warm_sources(sweep)
+                      if warm_start else {})
+        if rescue and not result.summary.interrupted:
+            retry = rescue_sources(sweep, passes.records)
+            if retry:
+                result = _run(sweep, store, runner, started, passes, {}, retry)
+        return result
     finally:
+        runner.close(cancel=False)
         store.unlock()
 
 
-def _run(sweep: Sweep, store: ResultStore, runner: _Runner, started: float,
-         save_solutions: bool, warm_start: bool, progress: bool, max_in_flight: int | None,
-         table_every_s: float) -> SweepResult:
-    """The run itself, with the folder locked and the executor ready."""
-    records = store.load()
-    done = {k for k, r in records.items() if r["result"]["status"] in FINAL_STATUSES}
-    todo = deque(c for c in sweep.cases if c.case_id not in done)
-    skipped = len(sweep) - len(todo)
-    sources = warm_sources(sweep) if warm_start else {}
+@dataclass
+class _Passes:
+    """What the passes of one run share: settings, the records and the solutions in memory."""
+
+    keep_solutions: bool  # on disk: asked for, or a warm sweep (a resumed one needs them)
+    progress: bool
+    max_in_flight: int | None
+    table_every_s: float
+    records: dict = field(default_factory=dict)
+    solutions: dict = field(default_factory=dict)  # solved cases' Solution dicts, for rescues
+    ran: Counter = field(default_factory=Counter)
+    case_times: list = field(default_factory=list)
+    skipped: int | None = None
+
+    def solution(self, store: ResultStore, case_id: str) -> dict | None:
+        return self.solutions.get(case_id) or store.solution(case_id)
+
+
+def _payload(case: Case, store: ResultStore, passes: _Passes, sources: Mapping,
+             rescue: Mapping[str, list[str]] | None) -> tuple[dict, str]:
+    """What a worker gets for a case, and the warm-start source it names."""
+    if rescue is not None:
+        guesses = [passes.solution(store, c) for c in rescue[case.case_id]]
+        return ({"inputs": case.inputs, "want_solution": True, "initial_guesses": guesses,
+                 "cold_fallback": False}, ",".join(rescue[case.case_id]))
+    source = sources.get(case.case_id)
+    ok = source in passes.records and passes.records[source]["result"]["status"] == "success"
+    guess = passes.solution(store, source) if ok else None  # a failed source: cold
+    return ({"inputs": case.inputs, "want_solution": True, "initial_guess": guess},
+            source if guess is not None else "")
+
+
+def _rescued(first: dict[str, Any], result: dict[str, Any], tried: list[str],
+             used: int | None) -> tuple[dict[str, Any], str]:
+    """A rescue's record: the success and its source, or the first failure, annotated."""
+    if used is not None and result["status"] == "success":
+        return result, tried[used]
+    kept = dict(first)
+    kept["message"] = (f"{first['message']} (retried warm from the solved cases "
+                       f"{', '.join(tried)}: {result['status']})")
+    return kept, tried[0]
+
+
+def _run(sweep: Sweep, store: ResultStore, runner: _Runner, started: float, passes: _Passes,
+         sources: Mapping[str, str | None], rescue: Mapping[str, list[str]] | None = None
+         ) -> SweepResult:
+    """One pass, with the folder locked and the executor ready.
+
+    The first pass (``rescue`` None) runs every case not yet finished, warm from
+    ``sources`` where given; a rescue pass runs the cases of ``rescue`` again,
+    from their solved neighbours.
+    """
+    records = passes.records
+    if rescue is None:
+        records.update(store.load())
+        done = {k for k, r in records.items() if r["result"]["status"] in FINAL_STATUSES}
+        todo = deque(c for c in sweep.cases if c.case_id not in done)
+        passes.skipped = len(sweep) - len(todo)
+    else:
+        todo = deque(c for c in sweep.cases if c.case_id in rescue)
     waiting = {c.case_id for c in todo}  # not finished yet: a warm start must wait for them
-    keep_solutions = save_solutions or warm_start  # a resumed warm sweep needs them too
-    bar = require("tqdm", "sweep").tqdm(total=len(sweep), initial=skipped, unit="case",
-                                        desc=sweep.name, dynamic_ncols=True,
-                                        disable=not progress)
+    first = rescue is None
+    bar = require("tqdm", "sweep").tqdm(total=len(sweep) if first else len(todo),
+                                        initial=passes.skipped if first else 0, unit="case",
+                                        desc=sweep.name + ("" if first else " (rescue)"),
+                                        dynamic_ncols=True, disable=not passes.progress)
     # Two per worker keeps each busy between results; inline, a submit is a solve.
     inline = isinstance(runner.executor, InlineExecutor)
-    window = max_in_flight or (1 if inline else 2 * runner.slots)
+    window = passes.max_in_flight or (1 if inline else 2 * runner.slots)
     in_flight: dict[Future, tuple[Case, str]] = {}
     strikes: Counter = Counter()
-    ran: Counter = Counter()
-    case_times: list[float] = []
-    last_table, interrupted, clean = time.perf_counter(), False, False
+    last_table, interrupted = time.perf_counter(), False
 
-    def finish(case: Case, result: dict[str, Any], solution: Any, warm_from: str = "") -> None:
+    def finish(case: Case, output: dict[str, Any], warm_from: str = "") -> None:
+        result, solution = output["result"], output.get("solution")
+        if rescue is not None and result["status"] != "error":
+            result, warm_from = _rescued(records[case.case_id]["result"], result,
+                                         rescue[case.case_id], output.get("guess"))
         result["warm_start_from"] = warm_from
-        records[case.case_id] = store.record(case, result, solution if keep_solutions else None)
+        if solution is not None and result["status"] == "success":
+            passes.solutions[case.case_id] = solution
+        keep = passes.keep_solutions and (rescue is None or result["status"] == "success")
+        records[case.case_id] = store.record(case, result, solution if keep else None)
         waiting.discard(case.case_id)
-        ran[result["status"]] += 1
-        case_times.append(result["wall_time_s"])
+        passes.ran[result["status"]] += 1
+        passes.case_times.append(result["wall_time_s"])
         bar.update(1)
-        bar.set_postfix_str(" ".join(f"{k}={v}" for k, v in sorted(ran.items())))
+        bar.set_postfix_str(" ".join(f"{k}={v}" for k, v in sorted(passes.ran.items())))
 
     try:
         while todo or in_flight:
@@ -343,15 +371,11 @@ def _run(sweep: Sweep, store: ResultStore, runner: _Runner, started: float,
                 if case.error:  # invalid inputs: recorded here, no worker needed
                     result = empty_result("bad_input", case.error, case.error_field)
                     result.update(wall_time_s=0.0, worker="client")
-                    finish(case, result, None)
+                    finish(case, {"result": result})
                     continue
-                source = sources.get(case.case_id)
-                ok = source in records and records[source]["result"]["status"] == "success"
-                guess = store.solution(source) if ok else None  # a failed source: cold
-                payload = {"inputs": case.inputs, "want_solution": keep_solutions,
-                           "initial_guess": guess}
+                payload, warm_from = _payload(case, store, passes, sources, rescue)
                 future = runner.executor.submit(solve_case, payload)
-                in_flight[future] = (case, source if guess is not None else "")
+                in_flight[future] = (case, warm_from)
             finished, _ = wait(list(in_flight), timeout=0.5, return_when=FIRST_COMPLETED)
             broken: list[Case] = []
             for future in finished:
@@ -364,8 +388,8 @@ def _run(sweep: Sweep, store: ResultStore, runner: _Runner, started: float,
                     broken.append(case)
                     continue
                 except Exception as exc:  # noqa: BLE001 - e.g. dask KilledWorker: record, go on
-                    output = {"result": _lost(f"{type(exc).__name__}: {exc}"), "solution": None}
-                finish(case, output["result"], output["solution"], warm_from)
+                    output = {"result": _lost(f"{type(exc).__name__}: {exc}")}
+                finish(case, output, warm_from)
             if broken:
                 # A dead worker fails every pending call; nobody knows whose case killed
                 # it, so each case in flight takes a strike and the pool is started anew.
@@ -375,23 +399,24 @@ def _run(sweep: Sweep, store: ResultStore, runner: _Runner, started: float,
                 for case in reversed(broken):
                     strikes[case.case_id] += 1
                     if strikes[case.case_id] >= MAX_STRIKES:
-                        finish(case, _lost("the worker process died while solving it"), None)
+                        finish(case, {"result": _lost("the worker process died while solving "
+                                                      "it")})
                     else:
                         todo.appendleft(case)
-            if time.perf_counter() - last_table > table_every_s:
+            if time.perf_counter() - last_table > passes.table_every_s:
                 store.write_table(sweep, records)
                 last_table = time.perf_counter()
-        clean = True
     except KeyboardInterrupt:
         interrupted = True
     finally:
         for future in in_flight:
             future.cancel()
-        runner.close(cancel=not clean)
+        if interrupted or in_flight:
+            runner.close(cancel=True)
         store.write_table(sweep, records)
         bar.close()
-    return _result(sweep, store, records, skipped, sum(ran.values()), case_times,
-                   time.perf_counter() - started, interrupted)
+    return _result(sweep, store, records, passes.skipped or 0, sum(passes.ran.values()),
+                   passes.case_times, time.perf_counter() - started, interrupted)
 
 
 def _lost(message: str) -> dict[str, Any]:

@@ -85,19 +85,27 @@ def solve_case(payload: Mapping[str, Any]) -> dict[str, Any]:
     """Solve one case on a worker; every failure becomes a result, never an exception.
 
     Args:
-        payload: ``inputs`` (scenario dictionaries), ``want_solution`` (bool) and
-            ``initial_guess`` (a neighbour's Solution dictionary or None)
+        payload: ``inputs`` (scenario dictionaries), ``want_solution`` (bool), and
+            ``initial_guess`` (a neighbour's Solution dictionary or None) or
+            ``initial_guesses`` (several, tried in turn until one solves) with
+            ``cold_fallback`` (whether a failed warm start runs the cold stages)
 
     Returns:
-        ``{"result": columns, "solution": Solution dict or None}``
+        ``{"result": columns, "solution": Solution dict or None, "guess": index of
+        the guess that solved, or None}``
     """
     start, cpu = time.perf_counter(), time.process_time()
-    solution = None
+    solution, used = None, None
     try:
         scenario = scenario_from_dict(dict(payload["inputs"]))
-        guess = payload.get("initial_guess")
-        solution = solve(scenario.subject, scenario.task, scenario.options,
-                         initial_guess=None if guess is None else Solution.from_dict(guess))
+        guesses = payload.get("initial_guesses") or [payload.get("initial_guess")]
+        for k, guess in enumerate(guesses):
+            solution = solve(scenario.subject, scenario.task, scenario.options,
+                             initial_guess=None if guess is None else Solution.from_dict(guess),
+                             cold_fallback=payload.get("cold_fallback", True))
+            if solution.success:
+                used = k
+                break
         result = solution_result(solution)
     except InputError as exc:
         result = empty_result("bad_input", str(exc), exc.field)
@@ -112,4 +120,4 @@ def solve_case(payload: Mapping[str, Any]) -> dict[str, Any]:
                   finished_at=time.time(),
                   worker=f"{socket.gethostname()}:{os.getpid()}")
     keep = solution is not None and payload.get("want_solution")
-    return {"result": result, "solution": solution.to_dict() if keep else None}
+    return {"result": result, "solution": solution.to_dict() if keep else None, "guess": used}

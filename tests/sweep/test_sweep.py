@@ -237,6 +237,51 @@ def test_bad_and_infeasible_cases_are_recorded_and_the_sweep_goes_on(tmp_path):
                      progress=False).summary.ran == 0
 
 
+def _failing_cold(monkeypatch, load: float, always: bool = False) -> list:
+    """Make cold solves (or every solve) of ``load`` fail after 2 iterations; log the calls."""
+    from dataclasses import replace
+
+    from liftsim.sweep import worker
+
+    calls, real = [], worker.solve
+
+    def solve(subject, task, options, initial_guess=None, cold_fallback=True):
+        calls.append((task.load, initial_guess is not None, cold_fallback))
+        if task.load == load and (always or initial_guess is None):
+            options = replace(options, max_iterations=2)
+        return real(subject, task, options, initial_guess=initial_guess,
+                    cold_fallback=cold_fallback)
+
+    monkeypatch.setattr(worker, "solve", solve)
+    return calls
+
+
+def test_a_failed_case_is_rescued_from_its_nearest_solved_case(tmp_path, monkeypatch):
+    calls = _failing_cold(monkeypatch, 12.0)
+    sweep = explicit(PAPER_TOML, [{"task.load": 5.0}, {"task.load": 12.0}],
+                     fixed={"options.intervals": N})
+    off = run_sweep(sweep, tmp_path / "off", workers=0, progress=False, rescue=False)
+    assert list(off.table["status"]) == ["success", "iteration_limit"]
+    table = run_sweep(sweep, tmp_path / "on", workers=0, progress=False).table
+    assert list(table["status"]) == ["success", "success"], table[["status", "message"]]
+    first, second = table["case_id"]
+    assert table["warm_start_from"].fillna("").tolist() == ["", first]
+    # The rescue ran warm only, from the solved case's solution.
+    assert calls[-1] == (12.0, True, False)
+
+
+def test_a_failed_rescue_keeps_the_first_failure_and_is_not_repeated(tmp_path, monkeypatch):
+    _failing_cold(monkeypatch, 12.0, always=True)
+    sweep = explicit(PAPER_TOML, [{"task.load": 5.0}, {"task.load": 12.0}],
+                     fixed={"options.intervals": N})
+    table = run_sweep(sweep, tmp_path, workers=0, progress=False).table
+    failed = table.iloc[1]
+    assert failed["status"] == "iteration_limit"
+    assert "retried warm from the solved cases" in failed["message"]
+    assert failed["warm_start_from"] == table["case_id"].iloc[0]
+    assert run_sweep(sweep, tmp_path, workers=0, progress=False).summary.ran == 0
+
+
 def test_warm_starts_are_deterministic_and_start_from_earlier_cases(tmp_path, sequential_run):
     inline = run_sweep(six(), tmp_path / "inline", workers=0, warm_start=True, progress=False)
     pool = run_sweep(six(), tmp_path / "pool", workers=2, warm_start=True, progress=False)
