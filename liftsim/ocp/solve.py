@@ -16,64 +16,46 @@ Stages of a solve (each reported in ``Solution.stages``):
   for first.
 
 Every stage runs with ``options.solver`` (fatrop by default); if fatrop does
-not converge the same stage is solved again by IPOPT (``<stage>-ipopt``).
+not converge the same stage is solved again by IPOPT (``<stage>-ipopt``)
+(:mod:`liftsim.ocp.stages`). Tasks that no motion can solve are refused before
+any of this (:mod:`liftsim.ocp.preflight`).
 """
 
 from __future__ import annotations
 
 import time as _time
-from collections.abc import Callable
-from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
 from liftsim._validation import check_instance
 from liftsim.body.dynamics import Dynamics, dynamics_for
-from liftsim.body.model import GRAVITY, JOINT_NAMES, POINT_INDEX, load_model
+from liftsim.body.model import POINT_INDEX, load_model
 from liftsim.body.posture import end_postures
-from liftsim.body.strength import strength_at
-from liftsim.errors import InfeasibleError, InputError
+from liftsim.errors import InputError
 from liftsim.ocp import library
 from liftsim.ocp import schedule as sched
 from liftsim.ocp.assemble import assemble
 from liftsim.ocp.motion import minimum_jerk
 from liftsim.ocp.motion import sample as sample_motion
-from liftsim.ocp.problem import StageProblem, parameter_vector, problem_for
-from liftsim.ocp.rules import Structure, obstacle_segments
+from liftsim.ocp.preflight import (
+    check_body_clearance,
+    check_static_strength,
+    parameter_values,
+    points_at_rest,
+)
+from liftsim.ocp.problem import parameter_vector
+from liftsim.ocp.rules import Structure
 from liftsim.ocp.sensitivity import sensitivity
-from liftsim.ocp.settings import solver_options, status_of
+from liftsim.ocp.stages import Progress, Stage, StageRunner, WarmStart, violations
 from liftsim.options import Options
-from liftsim.solution import Solution, StageStats
+from liftsim.solution import Solution
 from liftsim.subject import Subject
 from liftsim.task import Task, check_layout
 
-Progress = Callable[[str], None]
 #: Re-solves of a warm start while samples switch alternative.
 MAX_SWITCH_ROUNDS = 2
 #: ``initial_guess`` that asks for the nearest lift of :mod:`liftsim.ocp.library`.
 LIBRARY = "library"
-#: How far the fixed end postures may reach into a body obstacle [m].
-POSTURE_CLEARANCE_TOLERANCE = 1e-3
-
-
-def _check_static_strength(subject: Subject, task: Task, dynamics: Dynamics,
-                           q0: np.ndarray, q1: np.ndarray) -> None:
-    """A posture held at rest that needs more than the strength makes the task infeasible."""
-    peak_f, peak_e = subject.strengths()
-    zero = np.zeros(5)
-    for name, q in (("start", q0), ("end", q1)):
-        tau = np.array(dynamics.rnea(q, zero, zero, task.load, np.zeros(3))).ravel()
-        strengths = strength_at(subject.strength_model, peak_f, peak_e, q, zero)
-        s_f, s_e = (s[0] for s in strengths)
-        for j, joint in enumerate(JOINT_NAMES):
-            limit = s_f[j] if tau[j] >= 0 else s_e[j]
-            if abs(tau[j]) > limit:
-                raise InfeasibleError(
-                    f"{joint} moment {abs(tau[j]):.0f} N m exceeds its strength {limit:.0f} N m "
-                    f"in the {name} posture, where the subject is at rest",
-                    constraint="kinetic.strength",
-                )
 
 
 def _check_arguments(subject: object, task: object, options: object, progress: object,
@@ -90,263 +72,6 @@ def _check_arguments(subject: object, task: object, options: object, progress: o
         check_instance("initial_guess", initial_guess, Solution,
                        f'a liftsim.Solution, "{LIBRARY}" or None')
     check_layout(task, subject.height)
-
-
-def _points_at_rest(dynamics: Dynamics, q: np.ndarray) -> np.ndarray:
-    """The model's points (x, z) at posture ``q``, (2, points) [m] (columns: POINT_INDEX)."""
-    return np.array(dynamics.points(q, np.zeros(5), np.zeros(5))[0])[[0, 2]]
-
-
-def _check_body_clearance(options: Options, task: Task, dynamics: Dynamics,
-                          values: dict, q0: np.ndarray, q1: np.ndarray) -> None:
-    """An end posture whose box is inside the body makes the task infeasible."""
-    half = np.array([task.box_width / 2, task.box_height / 2])
-    for name, q in (("start", q0), ("end", q1)):
-        p = _points_at_rest(dynamics, q)
-        points = {k: (p[0, i], p[1, i]) for k, i in POINT_INDEX.items()}
-        centre = np.array(points["grip"])
-        for shape, (a, b, r) in obstacle_segments(points, values).items():
-            if not getattr(options.constraints, f"box_{shape}"):
-                continue
-            depth = _segment_clearance(np.array(a), np.array(b), centre, half) - r
-            if depth < -POSTURE_CLEARANCE_TOLERANCE:
-                raise InfeasibleError(
-                    f"in the {name} posture the box reaches {100 * -depth:.1f} cm into the "
-                    f"{shape}; no motion can start or end there",
-                    constraint=f"layout.box_{shape}")
-
-
-def _segment_clearance(a: np.ndarray, b: np.ndarray, centre: np.ndarray,
-                       half: np.ndarray) -> float:
-    u = np.linspace(0.0, 1.0, 201)[:, None]
-    pts = a[None] + u * (b - a)[None]
-    d = np.abs(pts - centre) - half
-    sdf = np.linalg.norm(np.maximum(d, 0.0), axis=1) + np.minimum(d.max(axis=1), 0.0)
-    return float(sdf.min())
-
-
-def parameter_values(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
-                     q0: np.ndarray, q1: np.ndarray) -> dict:
-    """The task's and the body's parameters by name (see :data:`liftsim.ocp.problem.PARAMS`)."""
-    s_f, s_e = subject.strengths()
-    table = task.table
-    cg0 = np.array(dynamics.com(q0, task.load)[1]).ravel()
-    cg1 = np.array(dynamics.com(q1, task.load)[1]).ravel()
-    upright = np.array(dynamics.points(np.zeros(5), np.zeros(5), np.zeros(5))[0])
-    head_axis = float(np.linalg.norm(upright[:, POINT_INDEX["head"]]
-                                     - upright[:, POINT_INDEX["hip"]]))
-    top = (table.top_height - options.contact_tolerance) if table else 0.0
-    # A table closed below has no "below the slab": the slab reaches the floor.
-    underside = (table.top_height - table.thickness) if table and table.open_below else -1e3
-    return {
-        "duration": task.duration, "load": task.load, "box_width": task.box_width,
-        "box_height": task.box_height,
-        "table_edge": table.front_edge_x if table else 0.0, "table_top": top,
-        "table_underside": underside,
-        "tolerance": task.tolerance, "strength_flexion": s_f, "strength_extension": s_e,
-        "cg_margin": options.cg_margin, "mgh": subject.mass * GRAVITY * subject.height,
-        "stability_margin": options.stability_margin, "cg_start_x": cg0[0], "cg_end_z": cg1[2],
-        "height": subject.height, "head_axis": head_axis, "jerk_weight": options.jerk_weight,
-        "jerk_change_weight": options.jerk_change_weight, "body": dynamics.numbers.values,
-    }
-
-
-@dataclass(frozen=True)
-class WarmStart:
-    """The decision vector and multipliers of a solution's last stage, for warm starts.
-
-    Attributes:
-        structure: the shape of the problem they belong to
-        w: decision vector
-        lam_g: constraint multipliers
-        lam_x: bound multipliers
-        schedule: the mode schedule (mode form), or None
-    """
-
-    structure: Structure
-    w: np.ndarray
-    lam_g: np.ndarray
-    lam_x: np.ndarray
-    schedule: dict | None
-
-
-@dataclass
-class _Stage:
-    """One solved stage: the problem, the optimum and what the solver said."""
-
-    problem: StageProblem
-    schedule: dict | None
-    w: np.ndarray
-    lam_g: np.ndarray
-    lam_x: np.ndarray
-    lbx: np.ndarray
-    ubx: np.ndarray
-    lbg: np.ndarray
-    ubg: np.ndarray
-    stats: StageStats
-
-    @property
-    def success(self) -> bool:
-        return self.stats.status == "success"
-
-
-class _IterationReport(ca.Callback):
-    """Per-iteration progress (IPOPT calls it; fatrop does not) and the time limit."""
-
-    def __init__(self, stage: str, nx: int, ng: int, progress: Progress | None,
-                 deadline: float | None) -> None:
-        ca.Callback.__init__(self)
-        self.stage, self.nx, self.ng = stage, nx, ng
-        self.progress, self.deadline = progress, deadline
-        self.iteration = 0
-        self.construct("report_" + "".join(c if c.isalnum() else "_" for c in stage), {})
-
-    def get_n_in(self) -> int:
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self) -> int:
-        return 1
-
-    def get_name_in(self, i: int) -> str:
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i: int) -> str:
-        return "stop"
-
-    def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        name = ca.nlpsol_out(i)
-        if name == "f":
-            return ca.Sparsity.scalar()
-        if name in ("x", "lam_x"):
-            return ca.Sparsity.dense(self.nx)
-        if name in ("g", "lam_g"):
-            return ca.Sparsity.dense(self.ng)
-        return ca.Sparsity(0, 0)
-
-    def eval(self, arg: list) -> list:
-        self.iteration += 1
-        if self.progress is not None:
-            self.progress(f"{self.stage}: iteration {self.iteration}, objective "
-                          f"{float(arg[1]):.6f}")
-        late = self.deadline is not None and _time.perf_counter() > self.deadline
-        return [1 if late else 0]
-
-
-class _Solver:
-    """Runs the stages of one solve: bounds, solver choice, fallback, statistics, progress."""
-
-    def __init__(self, subject: Subject, task: Task, options: Options, q0: np.ndarray,
-                 q1: np.ndarray, params: np.ndarray, progress: Progress | None) -> None:
-        self.subject, self.task, self.options = subject, task, options
-        self.q0, self.q1, self.params, self.progress = q0, q1, params, progress
-        self.stats: list[StageStats] = []
-        #: seconds spent building problems and solvers, and what the next stage owes
-        self.build_time = 0.0
-        self._unclaimed_build = 0.0
-        self.deadline = (None if options.time_limit is None
-                         else _time.perf_counter() + options.time_limit)
-        lo, hi = subject.rom_rad()
-        vel = subject.velocity_limit.as_array()
-        self.limits = {"rom_lower": lo, "rom_upper": hi, "velocity_lower": -vel,
-                       "velocity_upper": vel, "velocity": vel,
-                       "acceleration": subject.acceleration_limit.as_array(),
-                       "jerk": subject.jerk_limit.as_array()}
-        c = options.constraints
-        self.use = {"range_of_motion": c.range_of_motion, "velocity": c.velocity,
-                    "acceleration": c.acceleration, "jerk": c.jerk}
-
-    def problem(self, dynamics: Dynamics, structure: Structure) -> StageProblem:
-        """The problem of ``structure``, its build time counted (0 when built before)."""
-        start = _time.perf_counter()
-        problem = problem_for(dynamics, structure)
-        self._count_build(_time.perf_counter() - start)
-        return problem
-
-    def _count_build(self, seconds: float) -> None:
-        self.build_time += seconds
-        self._unclaimed_build += seconds
-
-    def out_of_time(self) -> bool:
-        return self.deadline is not None and _time.perf_counter() > self.deadline
-
-    def run(self, name: str, problem: StageProblem, w0: np.ndarray, schedule: dict | None,
-            warm: tuple[np.ndarray, np.ndarray] | bool = False, solver: str | None = None
-            ) -> _Stage:
-        """Solve one stage; fatrop failures are retried with IPOPT.
-
-        Args:
-            name: the stage's name in the statistics
-            problem: the NLP
-            w0: the initial guess
-            schedule: the mode schedule (mode form), or None
-            warm: True for a near-optimal guess, or its multipliers (lam_g, lam_x)
-            solver: the solver, default ``options.solver``
-        """
-        lbx, ubx = problem.variable_bounds(self.limits, self.q0, self.q1, self.use)
-        lbg, ubg = problem.bounds(self.limits, schedule)
-        solver = solver or self.options.solver
-        result = self._solve(name, problem, solver, w0, warm, schedule, (lbx, ubx, lbg, ubg))
-        if not result.success and solver == "fatrop" and not self.out_of_time():
-            result = self._solve(f"{name}-ipopt", problem, "ipopt", w0, warm, schedule,
-                                 (lbx, ubx, lbg, ubg))
-        return result
-
-    def _solve(self, name: str, problem: StageProblem, solver_name: str, w0: np.ndarray,
-               warm: tuple | bool, schedule: dict | None, bnds: tuple) -> _Stage:
-        lbx, ubx, lbg, ubg = bnds
-        left = None if self.deadline is None else max(self.deadline - _time.perf_counter(),
-                                                      1e-3)
-        callback = None
-        if solver_name == "ipopt" and (self.progress is not None or left is not None):
-            callback = _IterationReport(name, problem.nw, problem.ng, self.progress,
-                                        self.deadline)
-        multipliers = isinstance(warm, tuple) and solver_name == "ipopt"
-        opts = solver_options(self.options, solver_name, warm=warm is not False,
-                              callback=callback, time_limit=left, multipliers=multipliers)
-        start = _time.perf_counter()
-        solver = problem.solver(solver_name, opts) if callback is None else ca.nlpsol(
-            "lift", solver_name, problem.oracle(solver_name), opts)
-        self._count_build(_time.perf_counter() - start)
-        build, self._unclaimed_build = self._unclaimed_build, 0.0
-        args = {"x0": np.clip(w0, lbx, ubx), "p": self.params, "lbx": lbx, "ubx": ubx,
-                "lbg": lbg, "ubg": ubg}
-        if multipliers:
-            args["lam_g0"], args["lam_x0"] = warm
-        start = _time.perf_counter()
-        sol = solver(**args)
-        elapsed = _time.perf_counter() - start
-        raw = solver.stats()
-        status, message = status_of(raw, self.options.max_iterations)
-        w = np.array(sol["x"]).ravel()
-        if status == "success" and _violation(problem, w, self.params, lbx, ubx, lbg, ubg) > 1e-5:
-            status, message = "solver_error", message + " (but constraints violated)"
-        stats = StageStats(name=name, return_status=message, status=status,
-                           iterations=int(raw.get("iter_count", -1)), solve_time_s=elapsed,
-                           build_time_s=build, objective=float(sol["f"]),
-                           variables=problem.nw, constraints=problem.ng)
-        self.stats.append(stats)
-        if self.progress is not None:
-            self.progress(f"stage {name}: {status} ({message}) in {stats.iterations} "
-                          f"iterations, {elapsed:.2f} s, objective {stats.objective:.4f}")
-        return _Stage(problem, schedule, w, np.array(sol["lam_g"]).ravel(),
-                      np.array(sol["lam_x"]).ravel(), lbx, ubx, lbg, ubg, stats)
-
-
-def _violation(problem: StageProblem, w: np.ndarray, params: np.ndarray, lbx: np.ndarray,
-               ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> float:
-    g = np.array(problem.constraint_function(w, params)).ravel()
-    return float(max(0.0, np.max(lbg - g), np.max(g - ubg), np.max(lbx - w), np.max(w - ubx)))
-
-
-def _violations(stage: _Stage, params: np.ndarray) -> dict[str, float]:
-    problem = stage.problem
-    g = np.array(problem.constraint_function(stage.w, params)).ravel()
-    v = np.maximum(stage.lbg - g, g - stage.ubg)
-    out: dict[str, float] = {}
-    for name, rows in problem.group_slices().items():
-        out[name] = float(max(0.0, np.max(v[rows])))
-    out["bounds"] = float(max(0.0, np.max(np.maximum(stage.lbx - stage.w, stage.w - stage.ubx))))
-    return out
 
 
 def _motion_of(guess: Solution | library.LibraryLift, n: int, duration: float
@@ -370,8 +95,8 @@ def _structure(options: Options, task: Task, subject: Subject, form: str,
                      layout_form=form)
 
 
-def _warm_stages(run: _Solver, dynamics: Dynamics,
-                 guess: Solution | library.LibraryLift) -> _Stage:
+def _warm_stages(run: StageRunner, dynamics: Dynamics,
+                 guess: Solution | library.LibraryLift) -> Stage:
     """Start from a neighbouring solution.
 
     With the guess's own decision vector and multipliers (same problem shape):
@@ -411,7 +136,7 @@ def _library_guess(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndar
                    q1: np.ndarray) -> tuple[library.LibraryLift | None, dict]:
     """The library lift nearest to the task, and what the solution records about it."""
     grip = POINT_INDEX["grip"]
-    boxes = [_points_at_rest(dynamics, q)[:, grip] for q in (q0, q1)]
+    boxes = [points_at_rest(dynamics, q)[:, grip] for q in (q0, q1)]
     found = library.nearest(library.features(subject.height, subject.mass, task.load,
                                              task.duration, *boxes, task.table))
     if found is None:
@@ -420,18 +145,18 @@ def _library_guess(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndar
     return lift, {"from": LIBRARY, "name": lift.name, "distance": dist}
 
 
-def _box_in_front_of_knees(run: _Solver, dynamics: Dynamics) -> bool:
+def _box_in_front_of_knees(run: StageRunner, dynamics: Dynamics) -> bool:
     """Whether both end postures have the box's back face in front of the knee (less tolerance)."""
     half = run.task.box_width / 2
     for q in (run.q0, run.q1):
-        x = _points_at_rest(dynamics, q)[0]
+        x = points_at_rest(dynamics, q)[0]
         knee, grip = x[POINT_INDEX["knee"]], x[POINT_INDEX["grip"]]
         if grip - half < knee + run.task.tolerance:
             return False
     return True
 
 
-def _cold_stages(run: _Solver, dynamics: Dynamics) -> _Stage:
+def _cold_stages(run: StageRunner, dynamics: Dynamics) -> Stage:
     """``smooth`` (box in front of the knee, no table rule) then ``full`` (disjunctions).
 
     ``full`` starts from the minimum-jerk motion instead when ``smooth`` cannot
@@ -495,11 +220,11 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     dynamics = dynamics_for(human)
     q0, q1 = end_postures(subject, task, dynamics, options.contact_tolerance)
     if options.constraints.strength:
-        _check_static_strength(subject, task, dynamics, q0, q1)
+        check_static_strength(subject, task, dynamics, q0, q1)
     values = parameter_values(subject, task, options, dynamics, q0, q1)
-    _check_body_clearance(options, task, dynamics, values, q0, q1)
+    check_body_clearance(options, task, dynamics, values, q0, q1)
     params = parameter_vector(values)
-    run = _Solver(subject, task, options, q0, q1, params, progress)
+    run = StageRunner(subject, task, options, q0, q1, params, progress)
     build_time = _time.perf_counter() - t_build
 
     result = None
@@ -529,7 +254,7 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     effort = problem.effort(w, params)
     solution = assemble(subject=subject, task=task, options=options, dynamics=dynamics,
                         X=X, U=nodes["jerk"].T, stages=run.stats,
-                        violations=_violations(result, params),
+                        violations=violations(result, params),
                         build_time=build_time + run.build_time,
                         effort=effort,
                         sensitivity=sensitivity(problem, w, params, result.lam_g, result.lam_x,

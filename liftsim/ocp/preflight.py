@@ -1,0 +1,101 @@
+"""What is known of a task before any solve: its parameters, and the checks that refuse it.
+
+A task is refused here, before the NLP is built, when no motion can exist: a
+posture held at rest needs more than the subject's strength, or the box sits
+inside the body at an end posture. Both raise
+:class:`~liftsim.errors.InfeasibleError` naming the constraint group.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from liftsim.body.dynamics import Dynamics
+from liftsim.body.model import GRAVITY, JOINT_NAMES, POINT_INDEX
+from liftsim.body.strength import strength_at
+from liftsim.errors import InfeasibleError
+from liftsim.ocp.rules import obstacle_segments
+from liftsim.options import Options
+from liftsim.subject import Subject
+from liftsim.task import Task
+
+#: How far the fixed end postures may reach into a body obstacle [m].
+POSTURE_CLEARANCE_TOLERANCE = 1e-3
+
+
+def check_static_strength(subject: Subject, task: Task, dynamics: Dynamics,
+                           q0: np.ndarray, q1: np.ndarray) -> None:
+    """A posture held at rest that needs more than the strength makes the task infeasible."""
+    peak_f, peak_e = subject.strengths()
+    zero = np.zeros(5)
+    for name, q in (("start", q0), ("end", q1)):
+        tau = np.array(dynamics.rnea(q, zero, zero, task.load, np.zeros(3))).ravel()
+        strengths = strength_at(subject.strength_model, peak_f, peak_e, q, zero)
+        s_f, s_e = (s[0] for s in strengths)
+        for j, joint in enumerate(JOINT_NAMES):
+            limit = s_f[j] if tau[j] >= 0 else s_e[j]
+            if abs(tau[j]) > limit:
+                raise InfeasibleError(
+                    f"{joint} moment {abs(tau[j]):.0f} N m exceeds its strength {limit:.0f} N m "
+                    f"in the {name} posture, where the subject is at rest",
+                    constraint="kinetic.strength",
+                )
+
+
+def points_at_rest(dynamics: Dynamics, q: np.ndarray) -> np.ndarray:
+    """The model's points (x, z) at posture ``q``, (2, points) [m] (columns: POINT_INDEX)."""
+    return np.array(dynamics.points(q, np.zeros(5), np.zeros(5))[0])[[0, 2]]
+
+
+def check_body_clearance(options: Options, task: Task, dynamics: Dynamics,
+                          values: dict, q0: np.ndarray, q1: np.ndarray) -> None:
+    """An end posture whose box is inside the body makes the task infeasible."""
+    half = np.array([task.box_width / 2, task.box_height / 2])
+    for name, q in (("start", q0), ("end", q1)):
+        p = points_at_rest(dynamics, q)
+        points = {k: (p[0, i], p[1, i]) for k, i in POINT_INDEX.items()}
+        centre = np.array(points["grip"])
+        for shape, (a, b, r) in obstacle_segments(points, values).items():
+            if not getattr(options.constraints, f"box_{shape}"):
+                continue
+            depth = _segment_clearance(np.array(a), np.array(b), centre, half) - r
+            if depth < -POSTURE_CLEARANCE_TOLERANCE:
+                raise InfeasibleError(
+                    f"in the {name} posture the box reaches {100 * -depth:.1f} cm into the "
+                    f"{shape}; no motion can start or end there",
+                    constraint=f"layout.box_{shape}")
+
+
+def _segment_clearance(a: np.ndarray, b: np.ndarray, centre: np.ndarray,
+                       half: np.ndarray) -> float:
+    u = np.linspace(0.0, 1.0, 201)[:, None]
+    pts = a[None] + u * (b - a)[None]
+    d = np.abs(pts - centre) - half
+    sdf = np.linalg.norm(np.maximum(d, 0.0), axis=1) + np.minimum(d.max(axis=1), 0.0)
+    return float(sdf.min())
+
+
+def parameter_values(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
+                     q0: np.ndarray, q1: np.ndarray) -> dict:
+    """The task's and the body's parameters by name (see :data:`liftsim.ocp.problem.PARAMS`)."""
+    s_f, s_e = subject.strengths()
+    table = task.table
+    cg0 = np.array(dynamics.com(q0, task.load)[1]).ravel()
+    cg1 = np.array(dynamics.com(q1, task.load)[1]).ravel()
+    upright = np.array(dynamics.points(np.zeros(5), np.zeros(5), np.zeros(5))[0])
+    head_axis = float(np.linalg.norm(upright[:, POINT_INDEX["head"]]
+                                     - upright[:, POINT_INDEX["hip"]]))
+    top = (table.top_height - options.contact_tolerance) if table else 0.0
+    # A table closed below has no "below the slab": the slab reaches the floor.
+    underside = (table.top_height - table.thickness) if table and table.open_below else -1e3
+    return {
+        "duration": task.duration, "load": task.load, "box_width": task.box_width,
+        "box_height": task.box_height,
+        "table_edge": table.front_edge_x if table else 0.0, "table_top": top,
+        "table_underside": underside,
+        "tolerance": task.tolerance, "strength_flexion": s_f, "strength_extension": s_e,
+        "cg_margin": options.cg_margin, "mgh": subject.mass * GRAVITY * subject.height,
+        "stability_margin": options.stability_margin, "cg_start_x": cg0[0], "cg_end_z": cg1[2],
+        "height": subject.height, "head_axis": head_axis, "jerk_weight": options.jerk_weight,
+        "jerk_change_weight": options.jerk_change_weight, "body": dynamics.numbers.values,
+    }

@@ -1,0 +1,228 @@
+"""Running the stages of one solve: bounds, solver choice, fallback, statistics, progress.
+
+A :class:`StageRunner` belongs to one solve. Each :meth:`StageRunner.run` solves
+one NLP (:class:`~liftsim.ocp.problem.StageProblem`) from a guess with the
+chosen solver, retries a fatrop failure with IPOPT, checks the constraints at
+the answer itself, and records a :class:`~liftsim.solution.StageStats`.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from liftsim.body.dynamics import Dynamics
+from liftsim.ocp.problem import StageProblem, problem_for
+from liftsim.ocp.rules import Structure
+from liftsim.ocp.settings import solver_options, status_of
+from liftsim.options import Options
+from liftsim.solution import StageStats
+from liftsim.subject import Subject
+from liftsim.task import Task
+
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class WarmStart:
+    """The decision vector and multipliers of a solution's last stage, for warm starts.
+
+    Attributes:
+        structure: the shape of the problem they belong to
+        w: decision vector
+        lam_g: constraint multipliers
+        lam_x: bound multipliers
+        schedule: the mode schedule (mode form), or None
+    """
+
+    structure: Structure
+    w: np.ndarray
+    lam_g: np.ndarray
+    lam_x: np.ndarray
+    schedule: dict | None
+
+
+@dataclass
+class Stage:
+    """One solved stage: the problem, the optimum and what the solver said."""
+
+    problem: StageProblem
+    schedule: dict | None
+    w: np.ndarray
+    lam_g: np.ndarray
+    lam_x: np.ndarray
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    stats: StageStats
+
+    @property
+    def success(self) -> bool:
+        """Whether the stage converged with its constraints met."""
+        return self.stats.status == "success"
+
+
+class _IterationReport(ca.Callback):
+    """Per-iteration progress (IPOPT calls it; fatrop does not) and the time limit."""
+
+    def __init__(self, stage: str, nx: int, ng: int, progress: Progress | None,
+                 deadline: float | None) -> None:
+        ca.Callback.__init__(self)
+        self.stage, self.nx, self.ng = stage, nx, ng
+        self.progress, self.deadline = progress, deadline
+        self.iteration = 0
+        self.construct("report_" + "".join(c if c.isalnum() else "_" for c in stage), {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg: list) -> list:
+        self.iteration += 1
+        if self.progress is not None:
+            self.progress(f"{self.stage}: iteration {self.iteration}, objective "
+                          f"{float(arg[1]):.6f}")
+        late = self.deadline is not None and _time.perf_counter() > self.deadline
+        return [1 if late else 0]
+
+
+class StageRunner:
+    """Runs the stages of one solve: bounds, solver choice, fallback, statistics, progress."""
+
+    def __init__(self, subject: Subject, task: Task, options: Options, q0: np.ndarray,
+                 q1: np.ndarray, params: np.ndarray, progress: Progress | None) -> None:
+        self.subject, self.task, self.options = subject, task, options
+        self.q0, self.q1, self.params, self.progress = q0, q1, params, progress
+        self.stats: list[StageStats] = []
+        #: seconds spent building problems and solvers, and what the next stage owes
+        self.build_time = 0.0
+        self._unclaimed_build = 0.0
+        self.deadline = (None if options.time_limit is None
+                         else _time.perf_counter() + options.time_limit)
+        lo, hi = subject.rom_rad()
+        vel = subject.velocity_limit.as_array()
+        self.limits = {"rom_lower": lo, "rom_upper": hi, "velocity_lower": -vel,
+                       "velocity_upper": vel, "velocity": vel,
+                       "acceleration": subject.acceleration_limit.as_array(),
+                       "jerk": subject.jerk_limit.as_array()}
+        c = options.constraints
+        self.use = {"range_of_motion": c.range_of_motion, "velocity": c.velocity,
+                    "acceleration": c.acceleration, "jerk": c.jerk}
+
+    def problem(self, dynamics: Dynamics, structure: Structure) -> StageProblem:
+        """The problem of ``structure``, its build time counted (0 when built before)."""
+        start = _time.perf_counter()
+        problem = problem_for(dynamics, structure)
+        self._count_build(_time.perf_counter() - start)
+        return problem
+
+    def _count_build(self, seconds: float) -> None:
+        self.build_time += seconds
+        self._unclaimed_build += seconds
+
+    def out_of_time(self) -> bool:
+        """Whether the solve's time limit has passed."""
+        return self.deadline is not None and _time.perf_counter() > self.deadline
+
+    def run(self, name: str, problem: StageProblem, w0: np.ndarray, schedule: dict | None,
+            warm: tuple[np.ndarray, np.ndarray] | bool = False, solver: str | None = None
+            ) -> Stage:
+        """Solve one stage; fatrop failures are retried with IPOPT.
+
+        Args:
+            name: the stage's name in the statistics
+            problem: the NLP
+            w0: the initial guess
+            schedule: the mode schedule (mode form), or None
+            warm: True for a near-optimal guess, or its multipliers (lam_g, lam_x)
+            solver: the solver, default ``options.solver``
+        """
+        lbx, ubx = problem.variable_bounds(self.limits, self.q0, self.q1, self.use)
+        lbg, ubg = problem.bounds(self.limits, schedule)
+        solver = solver or self.options.solver
+        result = self._solve(name, problem, solver, w0, warm, schedule, (lbx, ubx, lbg, ubg))
+        if not result.success and solver == "fatrop" and not self.out_of_time():
+            result = self._solve(f"{name}-ipopt", problem, "ipopt", w0, warm, schedule,
+                                 (lbx, ubx, lbg, ubg))
+        return result
+
+    def _solve(self, name: str, problem: StageProblem, solver_name: str, w0: np.ndarray,
+               warm: tuple | bool, schedule: dict | None, bnds: tuple) -> Stage:
+        lbx, ubx, lbg, ubg = bnds
+        left = None if self.deadline is None else max(self.deadline - _time.perf_counter(),
+                                                      1e-3)
+        callback = None
+        if solver_name == "ipopt" and (self.progress is not None or left is not None):
+            callback = _IterationReport(name, problem.nw, problem.ng, self.progress,
+                                        self.deadline)
+        multipliers = isinstance(warm, tuple) and solver_name == "ipopt"
+        opts = solver_options(self.options, solver_name, warm=warm is not False,
+                              callback=callback, time_limit=left, multipliers=multipliers)
+        start = _time.perf_counter()
+        solver = problem.solver(solver_name, opts) if callback is None else ca.nlpsol(
+            "lift", solver_name, problem.oracle(solver_name), opts)
+        self._count_build(_time.perf_counter() - start)
+        build, self._unclaimed_build = self._unclaimed_build, 0.0
+        args = {"x0": np.clip(w0, lbx, ubx), "p": self.params, "lbx": lbx, "ubx": ubx,
+                "lbg": lbg, "ubg": ubg}
+        if multipliers:
+            args["lam_g0"], args["lam_x0"] = warm
+        start = _time.perf_counter()
+        sol = solver(**args)
+        elapsed = _time.perf_counter() - start
+        raw = solver.stats()
+        status, message = status_of(raw, self.options.max_iterations)
+        w = np.array(sol["x"]).ravel()
+        if status == "success" and _violation(problem, w, self.params, lbx, ubx, lbg, ubg) > 1e-5:
+            status, message = "solver_error", message + " (but constraints violated)"
+        stats = StageStats(name=name, return_status=message, status=status,
+                           iterations=int(raw.get("iter_count", -1)), solve_time_s=elapsed,
+                           build_time_s=build, objective=float(sol["f"]),
+                           variables=problem.nw, constraints=problem.ng)
+        self.stats.append(stats)
+        if self.progress is not None:
+            self.progress(f"stage {name}: {status} ({message}) in {stats.iterations} "
+                          f"iterations, {elapsed:.2f} s, objective {stats.objective:.4f}")
+        return Stage(problem, schedule, w, np.array(sol["lam_g"]).ravel(),
+                      np.array(sol["lam_x"]).ravel(), lbx, ubx, lbg, ubg, stats)
+
+
+def _violation(problem: StageProblem, w: np.ndarray, params: np.ndarray, lbx: np.ndarray,
+               ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> float:
+    g = np.array(problem.constraint_function(w, params)).ravel()
+    return float(max(0.0, np.max(lbg - g), np.max(g - ubg), np.max(lbx - w), np.max(w - ubx)))
+
+
+def violations(stage: Stage, params: np.ndarray) -> dict[str, float]:
+    """The largest violation of each constraint group, and of the bounds, at a stage's answer."""
+    problem = stage.problem
+    g = np.array(problem.constraint_function(stage.w, params)).ravel()
+    v = np.maximum(stage.lbg - g, g - stage.ubg)
+    out: dict[str, float] = {}
+    for name, rows in problem.group_slices().items():
+        out[name] = float(max(0.0, np.max(v[rows])))
+    out["bounds"] = float(max(0.0, np.max(np.maximum(stage.lbx - stage.w, stage.w - stage.ubx))))
+    return out
