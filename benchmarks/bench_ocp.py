@@ -128,16 +128,18 @@ if spec.get("paper"):
     opts = replace(opts, **changes)
 if spec.get("solver"):
     opts = replace(opts, solver=spec["solver"])
-task = sc.task
+task, subject = sc.task, sc.subject
+if spec.get("subject"):
+    subject = replace(subject, height=spec["subject"][0], mass=spec["subject"][1])
 if spec.get("neighbour"):
     task = replace(task, load=task.load * 1.1)
 t0 = time.perf_counter()
 guess = "library" if spec.get("library") else None
 if spec.get("warm"):
-    guess = solve(sc.subject, task, opts)
+    guess = solve(subject, task, opts)
     task = replace(task, load=task.load * 1.1)
     t0 = time.perf_counter()
-sol = solve(sc.subject, task, opts, initial_guess=guess)
+sol = solve(subject, task, opts, initial_guess=guess)
 wall = time.perf_counter() - t0
 extra = getattr(sol, "extra", {}) or {}
 crit = extra.get("criterion", {}).get("objective", sol.effort)
@@ -247,6 +249,11 @@ def main() -> None:
                             if warm["criterion"] > cold_n["criterion"] * (1 + 1e-4) else "")
                     print(f"{'':<22s}cold of that task: {cold_n['iterations']} iterations, "
                           f"criterion {cold_n['criterion']:.6f}{flag}", flush=True)
+    # A subject never solved before: the body's numbers are parameters, so its
+    # process loads the same kernels (before session 4, 45-96 s of building).
+    for height, mass in ((1.63, 62.0), (1.91, 121.0)):
+        r = run(ROOT, {"scenario": SCENARIOS["table"], "N": 50, "subject": [height, mass]})
+        print(line(f"new subject {height} m", "new fatrop", 50, r), flush=True)
     scenario = SCENARIOS["table"]
     print(f"whole `liftsim solve {scenario}` process, warm cache (median of 3): "
           f"cold start {process_wall(scenario):.2f} s, library start "
