@@ -332,9 +332,10 @@ def _records(out: Path) -> dict[str, dict]:
 
 def _start_cli(sweep_file: Path, out: Path, *extra: str) -> subprocess.Popen:
     env = dict(os.environ, PYTHONPATH=str(ROOT))
+    workers = [] if "--workers" in extra else ["--workers", "2"]
     return subprocess.Popen(
         [sys.executable, "-m", "liftsim.cli", "sweep", str(sweep_file), "--out", str(out),
-         "--workers", "2", "--no-progress", *extra],
+         *workers, "--no-progress", *extra],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=True)  # its own process group: the test can kill the whole tree
 
@@ -351,16 +352,18 @@ def test_interrupted_sweeps_resume_without_recomputing(tmp_path, pool_run):
     sweep_file, out = tmp_path / "six.toml", tmp_path / "out"
     sweep_file.write_text(SIX_TOML)
 
-    # 1. A crash: SIGKILL to the sweep and its workers once two cases are done.
-    first = _start_cli(sweep_file, out)
+    # 1. A crash: SIGKILL to the sweep and its workers once two cases are done. One
+    # worker, so that cases finish one at a time and the kill lands before the third
+    # or fourth however loaded the machine is (with two, a loaded run once had five).
+    first = _start_cli(sweep_file, out, "--workers", "1")
     _wait_for_cases(out, 2, first)
     os.killpg(first.pid, signal.SIGKILL)
     first.wait()
     after_kill = _records(out)
-    assert 2 <= len(after_kill) < 6
+    assert 2 <= len(after_kill) < 5
 
     # 2. Ctrl-C (SIGINT to the sweep process) once one more case is done.
-    second = _start_cli(sweep_file, out)
+    second = _start_cli(sweep_file, out, "--workers", "1")
     _wait_for_cases(out, len(after_kill) + 1, second)
     second.send_signal(signal.SIGINT)
     stdout, stderr = second.communicate(timeout=120)
