@@ -337,7 +337,10 @@ def _start_cli(sweep_file: Path, out: Path, *extra: str) -> subprocess.Popen:
         [sys.executable, "-m", "liftsim.cli", "sweep", str(sweep_file), "--out", str(out),
          *workers, "--no-progress", *extra],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        start_new_session=True)  # its own process group: the test can kill the whole tree
+        start_new_session=True,  # its own process group: the test can kill the whole tree
+        # A child inherits an ignored SIGINT (a test runner's worker process may ignore
+        # it), and Python then never raises KeyboardInterrupt: the Ctrl-C step needs it.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def _wait_for_cases(out: Path, count: int, process: subprocess.Popen, timeout: float = 300):
