@@ -70,7 +70,6 @@ class Dynamics:
         self.grip_frame = grip_frame
         grip = model.frames[model.getFrameId(grip_frame)]
         self.grip_joint = int(grip.parentJoint)
-        self.grip_point = np.array(grip.placement.translation)
         self.numbers = BodyNumbers(model, (*self.point_frames, grip_frame))
         self.is_parametric = parametric
         self._body = ca.SX.sym("body", self.numbers.size) if parametric else None
