@@ -67,7 +67,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -189,7 +189,7 @@ def cache_key(functions: Sequence[ca.Function], derivatives: bool, compiler: Com
 
 def compiled(function: ca.Function, *, derivatives: bool = True,
              cache_dir: Path | None = None, companions: Sequence[ca.Function] = (),
-             fingerprint: str | None = None) -> ca.Function:
+             fingerprint: str | None = None, link: Sequence[Library] = ()) -> ca.Function:
     """A compiled equivalent of ``function`` from the cache, built on first use.
 
     Args:
@@ -204,6 +204,9 @@ def compiled(function: ca.Function, *, derivatives: bool = True,
             oracle's seven functions takes 0.15 s): the caller promises that an
             equal fingerprint means equal functions, e.g. a hash of the SX
             kernels' ``serialize()`` and of how the graph is laid out
+        link: libraries whose functions ``function`` calls (loaded from
+            :func:`library`); they must sit in the same folder, which the new
+            library finds them in at load time (``$ORIGIN``)
 
     Returns:
         A ``casadi.external`` with the same inputs and outputs, or ``function``
@@ -222,12 +225,18 @@ def compiled(function: ca.Function, *, derivatives: bool = True,
                    os.environ.get("CC", ""))
         return function
     try:
-        key = cache_key([function, *companions], derivatives, compiler, fingerprint=fingerprint)
+        linked = "".join(f"link:{lib.path.name}" for lib in link)
+        key = cache_key([function, *companions], derivatives, compiler,
+                        fingerprint=None if fingerprint is None else fingerprint + linked)
         if key in _loaded:
             return _loaded[key]
         folder = Path(cache_dir) if cache_dir is not None else cache_directory()
-        library = folder / f"{function.name()}_{key}{_SUFFIX}"
-        kernel = _load_or_build(function, derivatives, companions, library, compiler)
+        if any(lib.path.parent != folder for lib in link):
+            raise InputError("link", [str(lib.path) for lib in link], f"libraries in {folder}")
+        path = folder / f"{function.name()}_{key}{_SUFFIX}"
+        kernel = _load_or_build(function.name(), path, compiler, [lib.path for lib in link],
+                                lambda: kernel_functions(function, derivatives) + list(companions))
+        kernel = kernel[function.name()]
     except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
         _warn_once("build-failed", "compiling %s failed, so CasADi's virtual machine "
                    "evaluates it (later failures are logged at debug level): %s",
@@ -236,6 +245,69 @@ def compiled(function: ca.Function, *, derivatives: bool = True,
         return function
     _loaded[key] = kernel
     return kernel
+
+
+@dataclass(frozen=True)
+class Library:
+    """A compiled library of several functions, loaded.
+
+    Args:
+        path: the shared library in the cache folder
+        functions: its functions (``casadi.external``) by name
+    """
+
+    path: Path
+    functions: dict[str, ca.Function]
+
+
+def library(name: str, names: Sequence[str], members: Callable[[], Sequence[ca.Function]],
+            fingerprint: str, cache_dir: Path | None = None) -> Library | None:
+    """The functions ``names`` compiled into one library, built only on a cache miss.
+
+    Args:
+        name: the library's name (the start of its file name)
+        names: the functions to load from it, in the order ``members()`` returns them
+        members: builds the functions, called only when the library is not in
+            the cache (building the SX functions is most of a first build)
+        fingerprint: stands in for the functions in the cache key; the caller
+            promises that equal fingerprints mean equal functions
+        cache_dir: see :func:`compiled`
+
+    Returns:
+        The loaded library, or None when compiling is disabled, impossible or
+        failed (logged once): the caller then evaluates ``members()`` in the VM.
+    """
+    if compilation_disabled():
+        return None
+    compiler = find_compiler()
+    if compiler is None:
+        _warn_once("no-compiler", "no C compiler found (CC=%r); CasADi functions are "
+                   "evaluated by its virtual machine, which is slower",
+                   os.environ.get("CC", ""))
+        return None
+    digest = hashlib.sha256()
+    for part in (_LAYOUT, "library", ca.__version__, compiler.identity,
+                 " ".join(compile_flags()), fingerprint, *names):
+        digest.update(part.encode())
+        digest.update(b"\0")
+    key = digest.hexdigest()[:32]
+    folder = Path(cache_dir) if cache_dir is not None else cache_directory()
+    path = folder / f"{name}_{key}{_SUFFIX}"
+
+    def checked() -> Sequence[ca.Function]:
+        functions = list(members())
+        if [f.name() for f in functions] != list(names):
+            raise InputError("members", [f.name() for f in functions], f"functions {list(names)}")
+        return functions
+
+    try:
+        functions = _load_or_build(names, path, compiler, (), checked)
+    except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
+        _warn_once("build-failed", "compiling %s failed, so CasADi's virtual machine "
+                   "evaluates it (later failures are logged at debug level): %s", name, exc)
+        log.debug("compiling %s failed: %s", name, exc)
+        return None
+    return Library(path, functions)
 
 
 def is_compiled(function: ca.Function) -> bool:
@@ -248,25 +320,32 @@ def build_count() -> int:
     return _builds
 
 
-def _load_or_build(function: ca.Function, derivatives: bool, companions: Sequence[ca.Function],
-                   library: Path, compiler: Compiler) -> ca.Function:
+def _load_or_build(names: str | Sequence[str], path: Path, compiler: Compiler,
+                   link: Sequence[Path], members: Callable[[], Sequence[ca.Function]]
+                   ) -> dict[str, ca.Function]:
+    """Externals of ``names`` from the library at ``path``, built from ``members()`` if absent."""
+    names = [names] if isinstance(names, str) else list(names)
     stale = False
-    if library.exists():
+    if path.exists():
         try:
-            return ca.external(function.name(), str(library))
+            return _externals(names, path)
         except RuntimeError as exc:  # truncated by a full disk, say: build it again
-            log.info("cached %s does not load (%s); rebuilding it", library.name, exc)
+            log.info("cached %s does not load (%s); rebuilding it", path.name, exc)
             stale = True
-    library.parent.mkdir(parents=True, exist_ok=True)
-    with _locked(library.with_suffix(".lock")):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with _locked(path.with_suffix(".lock")):
         # Another process may have finished the same build while this one waited.
-        if stale or not library.exists():
-            members = kernel_functions(function, derivatives) + list(companions)
-            _build(members, library, compiler)
-    return ca.external(function.name(), str(library))
+        if stale or not path.exists():
+            _build(list(members()), path, compiler, link)
+    return _externals(names, path)
 
 
-def _build(members: list[ca.Function], library: Path, compiler: Compiler) -> None:
+def _externals(names: Sequence[str], path: Path) -> dict[str, ca.Function]:
+    return {name: ca.external(name, str(path)) for name in names}
+
+
+def _build(members: list[ca.Function], library: Path, compiler: Compiler,
+           link: Sequence[Path] = ()) -> None:
     global _builds
     log.info("compiling %s", library.name)
     _remove_abandoned_builds(library.parent)
@@ -277,8 +356,12 @@ def _build(members: list[ca.Function], library: Path, compiler: Compiler) -> Non
             generator.add(member)
         generator.generate(tmp + os.sep)
         target = Path(tmp) / library.name
-        result = subprocess.run([*compiler.command, *compile_flags(), source, "-o", str(target)],
-                                cwd=tmp, capture_output=True, text=True,
+        # A linked library is found by name beside this one, wherever the folder moves.
+        linking = [word for lib in link for word in ("-L", str(lib.parent), f"-l:{lib.name}")]
+        if linking:
+            linking.append("-Wl,-rpath,$ORIGIN")
+        result = subprocess.run([*compiler.command, *compile_flags(), source, "-o", str(target),
+                                 *linking], cwd=tmp, capture_output=True, text=True,
                                 timeout=COMPILE_TIMEOUT)
         if result.returncode != 0:
             raise RuntimeError(f"{compiler.command[0]} exited with {result.returncode}: "

@@ -54,6 +54,9 @@ class NlpDerivatives:
         jac_g: Jacobian of g with respect to x (ng x nx)
         hess_lag: upper triangle, diagonal included, of the Hessian of
             ``lam_f * f + lam_g' g`` with respect to x (nx x nx)
+        grad_lag_p: gradient of the same Lagrangian with respect to p (np x 1);
+            None derives it by AD, which needs the graph's functions to have
+            derivatives (a compiled kernel has none)
     """
 
     lam_f: ca.MX
@@ -61,6 +64,7 @@ class NlpDerivatives:
     grad_f: ca.MX
     jac_g: ca.MX
     hess_lag: ca.MX
+    grad_lag_p: ca.MX | None = None
 
 
 def place_blocks(blocks: ca.MX, block: ca.Sparsity, offsets: Sequence[tuple[int, int]],
@@ -105,7 +109,8 @@ def place_blocks(blocks: ca.MX, block: ca.Sparsity, offsets: Sequence[tuple[int,
 
 def nlp_oracle(nlp: dict, derivatives: NlpDerivatives, solver: str = "ipopt", *,
                name: str = "nlp", cache_dir: Path | None = None,
-               fingerprint: str | None = None) -> ca.Function:
+               fingerprint: str | None = None,
+               link: Sequence[kernels.Library] = ()) -> ca.Function:
     """The NLP and the derivatives ``solver`` asks for, compiled into one library.
 
     Args:
@@ -117,6 +122,8 @@ def nlp_oracle(nlp: dict, derivatives: NlpDerivatives, solver: str = "ipopt", *,
         cache_dir: see :func:`liftsim.ocp.kernels.compiled`
         fingerprint: see :func:`liftsim.ocp.kernels.compiled` (the solver is
             added to it)
+        link: compiled kernel libraries the NLP's graph calls into (see
+            :func:`liftsim.ocp.kernels.compiled`)
 
     Returns:
         A function ``(x, p) -> (f, g)`` to pass to ``casadi.nlpsol`` in place of
@@ -135,7 +142,8 @@ def nlp_oracle(nlp: dict, derivatives: NlpDerivatives, solver: str = "ipopt", *,
         return _expanded(oracle)
     lam = [x, p, d.lam_f, d.lam_g]
     grad_lag = d.lam_f * d.grad_f + ca.mtimes(d.jac_g.T, d.lam_g)
-    grad_lag_p = ca.gradient(d.lam_f * f + ca.dot(d.lam_g, g), p)
+    grad_lag_p = (ca.gradient(d.lam_f * f + ca.dot(d.lam_g, g), p) if d.grad_lag_p is None
+                  else d.grad_lag_p)
     common = [
         ca.Function("nlp_f", [x, p], [f], io[0], ["f"]),
         ca.Function("nlp_g", [x, p], [g], io[0], ["g"]),
@@ -158,7 +166,7 @@ def nlp_oracle(nlp: dict, derivatives: NlpDerivatives, solver: str = "ipopt", *,
         ]
     tagged = None if fingerprint is None else f"{solver}:{fingerprint}"
     result = kernels.compiled(oracle, derivatives=False, cache_dir=cache_dir,
-                              companions=common + own, fingerprint=tagged)
+                              companions=common + own, fingerprint=tagged, link=link)
     return result if kernels.is_compiled(result) else _expanded(oracle)
 
 

@@ -89,7 +89,7 @@ def parameter_values(subject: Subject, task: Task, options: Options, dynamics: D
     # A table closed below has no "below the slab": the slab reaches the floor.
     underside = (table.top_height - table.thickness) if table and table.open_below else -1e3
     return {
-        "duration": task.duration, "load": task.load, "box_width": task.box_width,
+        "step": task.duration / options.intervals, "load": task.load, "box_width": task.box_width,
         "box_height": task.box_height,
         "table_edge": table.front_edge_x if table else 0.0, "table_top": top,
         "table_underside": underside,

@@ -39,15 +39,16 @@ import numpy as np
 from liftsim.body.dynamics import Dynamics
 from liftsim.body.model import GRAVITY
 from liftsim.body.strength import strength_expressions
-from liftsim.ocp import kernel_store
+from liftsim.ocp import kernel_store, kernels
 from liftsim.ocp.motion import advance
 from liftsim.ocp.oracle import NlpDerivatives, nlp_oracle, place_blocks
 from liftsim.ocp.rules import INF, RULES, Group, Stage, Structure, Variable
 
 #: Parameter vector layout (name, size) of the task; the body's numbers
-#: (``Dynamics.numbers.values``) follow as ``body``.
+#: (``Dynamics.numbers.values``) follow as ``body``. ``step`` is the interval
+#: length, the lift time over N [s]: a parameter, so the stage kernels do not depend on N.
 PARAMS = (
-    ("duration", 1), ("load", 1), ("box_width", 1), ("box_height", 1),
+    ("step", 1), ("load", 1), ("box_width", 1), ("box_height", 1),
     ("table_edge", 1), ("table_top", 1), ("table_underside", 1), ("tolerance", 1),
     ("strength_flexion", 5), ("strength_extension", 5), ("cg_margin", 1), ("mgh", 1),
     ("stability_margin", 1), ("cg_start_x", 1), ("cg_end_z", 1), ("height", 1),
@@ -58,7 +59,8 @@ JERK_SCALE = 1000.0  # [rad/s^3], normalises the jerk terms
 MINIMAX_EFFORT_WEIGHT = 1e-3
 POINTS = ("grip", "ankle", "knee", "hip", "shoulder", "head")
 #: The functions of each stage kernel and their name suffixes (``stage_jac`` and so on).
-KERNEL_PARTS = (("value", ""), ("jac", "_jac"), ("hess", "_hess"), ("probes", "_probes"))
+KERNEL_PARTS = (("value", ""), ("jac", "_jac"), ("hess", "_hess"), ("grad_p", "_grad_p"),
+                ("probes", "_probes"))
 
 
 #: Length of the task's part of the parameter vector.
@@ -166,7 +168,7 @@ class StageProblem:
         st = self.structure
         p = ca.SX.sym("p", self.np)
         par = unpack_params(p)
-        h = par["duration"] / self.n
+        h = par["step"]
         base = ca.SX.sym("x", 3 * NQ)
         q, qd, qdd = base[0:NQ], base[NQ:2 * NQ], base[2 * NQ:]
         jerk = None if terminal else ca.SX.sym("jerk", NQ)
@@ -199,8 +201,10 @@ class StageProblem:
         if not terminal:
             nxt = ca.vertcat(*advance(q, qd, qdd, jerk, h), *[v.next for v in states])
         rows = ca.vertcat(*[g.expr for g in groups]) if groups else ca.SX(0, 1)
-        return {"p": p, "x": x, "u": u, "objective": objective, "next": nxt, "rows": rows,
-                "groups": groups, "states": states, "controls": controls, "probes": s.probes}
+        weight = s.probes.pop("_weight")
+        return {"p": p, "x": x, "u": u, "weight": weight, "objective": objective, "next": nxt,
+                "rows": rows, "groups": groups, "states": states, "controls": controls,
+                "probes": s.probes}
 
     def _objective(self, s: Stage, terminal: bool) -> ca.SX:
         """The stage's share of the objective (the weight input scales the node term)."""
@@ -217,7 +221,7 @@ class StageProblem:
             return ca.sum1((ca.fmax(tau, 0) / k["s_f"]) ** 2 + (ca.fmin(tau, 0) / k["s_e"]) ** 2)
 
         weight = ca.SX.sym("weight")
-        s.probes["_weight"] = weight  # removed again before the probes are compiled
+        s.probes["_weight"] = weight  # handed to the stage as its own input
         node_term = h / 6 * weight * integrand(s.node)
         peak = s.probes.pop("_peak", None)
         if crit == "minimax":  # the peak, plus a little effort so that the motion is unique
@@ -238,37 +242,37 @@ class StageProblem:
                 + par["jerk_change_weight"] * change)
 
     def _kernels(self) -> None:
-        """The stage and last-node functions and their exact derivatives, as SX.
+        """The stage and last-node functions and their exact derivatives.
 
         The rows' metadata (groups, rule variables, probe names) comes from the
-        stage expressions, which are cheap; the functions, whose construction is
-        most of a build, come from :mod:`liftsim.ocp.kernel_store` when this
-        shape and body were built before.
+        stage expressions, which are cheap. The functions, whose construction is
+        most of a build, depend on the shape without N (:attr:`Structure.stage_shape`):
+        they are compiled once per shape into a kernel library that the NLP
+        oracles of every N and solver link against, and come as SX from
+        :mod:`liftsim.ocp.kernel_store` (or are built) only when that library
+        is missing or compiling is off.
         """
-        self.key = kernel_store.problem_key(self.dynamics.numbers.template, self.structure)
-        names = tuple(key + suffix for key in ("stage", "last") for _, suffix in KERNEL_PARTS)
-        stored = kernel_store.load(self.key, names)
+        self.key = kernel_store.problem_key(self.dynamics.numbers.template,
+                                            self.structure.stage_shape)
+        # The key in the names keeps the C symbols of two shapes apart in one process.
+        self._names = {key: f"k{self.key[:12]}_{key}" for key in ("stage", "last")}
+        self._stages = {key: self._stage(key == "last") for key in ("stage", "last")}
+        self._sx: dict[str, dict[str, ca.Function]] | None = None
+        self.library = kernels.library("kernels", self.kernel_names, lambda: [
+            f for key in ("stage", "last") for f in self._sx_functions()[key].values()],
+            fingerprint=self.key)
+        funcs = self._sx_functions() if self.library is None else {
+            key: {part: self.library.functions[self._names[key] + suffix]
+                  for part, suffix in KERNEL_PARTS} for key in ("stage", "last")}
         self.kernel = {}
-        for terminal in (False, True):
-            d = self._stage(terminal)
-            key = "last" if terminal else "stage"
-            if stored is None:
-                funcs = self._functions(key, d)
-            else:
-                d["probes"].pop("_weight")
-                funcs = {part: stored[key + suffix] for part, suffix in KERNEL_PARTS}
-            rows = d["rows"]
-            self.kernel[key] = {**funcs,
+        for key, d in self._stages.items():
+            self.kernel[key] = {**funcs[key],
                                 "probe_names": list(d["probes"]),
                                 "probe_sizes": [int(ca.vec(v).numel())
                                                 for v in d["probes"].values()],
                                 "groups": d["groups"], "states": d["states"],
                                 "controls": d["controls"], "nx": d["x"].numel(),
-                                "nu": d["u"].numel(), "nc": rows.numel()}
-        if stored is None:
-            kernel_store.save(self.key, {key + suffix: self.kernel[key][part]
-                                         for key in ("stage", "last")
-                                         for part, suffix in KERNEL_PARTS})
+                                "nu": d["u"].numel(), "nc": d["rows"].numel()}
         k, last = self.kernel["stage"], self.kernel["last"]
         if k["nx"] != last["nx"]:
             raise AssertionError("stage and last node disagree on the state")
@@ -276,16 +280,37 @@ class StageProblem:
         self.groups = tuple(k["groups"])
         self.last_groups = tuple(last["groups"])
 
+    @property
+    def kernel_names(self) -> tuple[str, ...]:
+        """The stage functions' names, stage then last node, in :data:`KERNEL_PARTS` order."""
+        return tuple(self._names[key] + suffix for key in ("stage", "last")
+                     for _, suffix in KERNEL_PARTS)
+
+    def _sx_functions(self) -> dict[str, dict[str, ca.Function]]:
+        """The stage kernels as SX functions: stored, else built (and stored)."""
+        if self._sx is None:
+            parts = [(key, part, self._names[key] + suffix) for key in ("stage", "last")
+                     for part, suffix in KERNEL_PARTS]
+            stored = kernel_store.load(self.key, self.kernel_names)
+            if stored is None:
+                self._sx = {key: self._functions(self._names[key], self._stages[key])
+                            for key in ("stage", "last")}
+                kernel_store.save(self.key, {name: self._sx[key][part]
+                                             for key, part, name in parts})
+            else:
+                self._sx = {key: {part: stored[name] for k, part, name in parts if k == key}
+                            for key in ("stage", "last")}
+        return self._sx
+
     @staticmethod
-    def _functions(key: str, d: dict) -> dict[str, ca.Function]:
+    def _functions(name: str, d: dict) -> dict[str, ca.Function]:
         """The value, Jacobian, Lagrangian-Hessian and probe functions of one stage."""
-        terminal = key == "last"
-        weight = d["probes"].pop("_weight")
+        terminal = d["next"] is None
         z = ca.vertcat(d["x"], d["u"])
-        p, rows, obj = d["p"], d["rows"], d["objective"]
+        p, rows, obj, weight = d["p"], d["rows"], d["objective"], d["weight"]
         outs = [obj] + ([d["next"]] if not terminal else []) + [rows]
         names = ["objective"] + (["next"] if not terminal else []) + ["rows"]
-        value = ca.Function(key, [z, p, weight], outs, ["z", "p", "weight"], names,
+        value = ca.Function(name, [z, p, weight], outs, ["z", "p", "weight"], names,
                             {"cse": True})
         sigma = ca.SX.sym("sigma")
         lam_rows = ca.SX.sym("lam_rows", rows.numel())
@@ -297,13 +322,15 @@ class StageProblem:
             lag = lag + ca.dot(lam_next, d["next"])
             jac_outs.insert(1, ca.jacobian(d["next"], z))
             lam_in.insert(1, lam_next)
-        jac = ca.Function(key + "_jac", [z, p, weight], jac_outs, {"cse": True})
-        hess = ca.Function(key + "_hess", [z, p, weight, *lam_in],
+        jac = ca.Function(name + "_jac", [z, p, weight], jac_outs, {"cse": True})
+        hess = ca.Function(name + "_hess", [z, p, weight, *lam_in],
                            [ca.triu(ca.hessian(lag, z)[0])], {"cse": True})
-        probes = ca.Function(key + "_probes", [z, p],
+        grad_p = ca.Function(name + "_grad_p", [z, p, weight, *lam_in], [ca.gradient(lag, p)],
+                             {"cse": True})
+        probes = ca.Function(name + "_probes", [z, p],
                              [ca.vertcat(*[ca.vec(v) for v in d["probes"].values()])]
                              if d["probes"] else [ca.SX(0, 1)])
-        return {"value": value, "jac": jac, "hess": hess, "probes": probes}
+        return {"value": value, "jac": jac, "hess": hess, "grad_p": grad_p, "probes": probes}
 
     # -- the NLP ----------------------------------------------------------------------
     def _split(self, w: ca.MX) -> tuple[ca.MX, ca.MX, ca.MX]:
@@ -315,7 +342,18 @@ class StageProblem:
 
     def _nlp(self) -> None:
         lay, n = self.layout, self.n
-        k, kl = self.kernel["stage"], self.kernel["last"]
+        self._expressions, self._derivatives = self._graph(self.kernel)
+        w, p, g, f = (self._expressions[key] for key in ("x", "p", "g", "f"))
+        self.nw, self.ng = lay.nw, lay.ng
+        self.constraint_function = ca.Function("lift_g", [w, p], [g])
+        self.objective_function = ca.Function("lift_f", [w, p], [f])
+        self.equality = ([True] * lay.nx + [False] * lay.nc) * n + [False] * lay.nc_last
+        self._solvers: dict = {}
+
+    def _graph(self, kernel: dict) -> tuple[dict, NlpDerivatives]:
+        """The NLP and its exact derivatives as MX over the mapped stage functions."""
+        lay, n = self.layout, self.n
+        k, kl = kernel["stage"], kernel["last"]
         w, p = ca.MX.sym("w", lay.nw), ca.MX.sym("p", self.np)
         body, last, x_next = self._split(w)
         weights = ca.DM([[1.0] + [2.0] * (n - 1)])
@@ -345,33 +383,41 @@ class StageProblem:
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", lay.ng)
         lam_body = ca.reshape(lam_g[: n * (lay.nx + lay.nc)], lay.nx + lay.nc, n)
         # g = x_next - next: the gap multipliers enter the stage's Lagrangian negated.
-        hz = k["hess"].map(n)(body, pm, weights, ca.repmat(lam_f, 1, n), -lam_body[:lay.nx, :],
-                              lam_body[lay.nx:, :])
-        hz_last = kl["hess"](last, p, 1.0, lam_f, lam_g[n * (lay.nx + lay.nc):])
+        lam_stage = [body, pm, weights, ca.repmat(lam_f, 1, n), -lam_body[:lay.nx, :],
+                     lam_body[lay.nx:, :]]
+        lam_last = [last, p, 1.0, lam_f, lam_g[n * (lay.nx + lay.nc):]]
+        hz, hz_last = k["hess"].map(n)(*lam_stage), kl["hess"](*lam_last)
+        grad_p = ca.sum2(k["grad_p"].map(n)(*lam_stage)) + kl["grad_p"](*lam_last)
         hess = (place_blocks(hz, k["hess"].sparsity_out(0), [(lay.z0(i), lay.z0(i))
                                                              for i in range(n)], (lay.nw, lay.nw))
                 + place_blocks(hz_last, kl["hess"].sparsity_out(0), [(lay.z0(n), lay.z0(n))],
                                (lay.nw, lay.nw)))
-        self._expressions = {"x": w, "p": p, "f": f, "g": g}
-        self._derivatives = NlpDerivatives(lam_f, lam_g, grad_f, jac_g, hess)
-        self.nw, self.ng = lay.nw, lay.ng
-        self.constraint_function = ca.Function("lift_g", [w, p], [g])
-        self.objective_function = ca.Function("lift_f", [w, p], [f])
-        self.equality = ([True] * lay.nx + [False] * lay.nc) * n + [False] * lay.nc_last
-        self._solvers: dict = {}
+        return ({"x": w, "p": p, "f": f, "g": g},
+                NlpDerivatives(lam_f, lam_g, grad_f, jac_g, hess, grad_p))
 
     def fingerprint(self) -> str:
         """A hash of what the NLP depends on (code, body, shape): equal hashes, equal NLPs."""
-        return hashlib.sha256(f"stage-problem-2:{self.key}:{self.layout!r}".encode()).hexdigest()
+        return hashlib.sha256(f"stage-problem-3:{self.key}:{self.layout!r}".encode()).hexdigest()
 
     @functools.cached_property
     def _fingerprint(self) -> str:
         return self.fingerprint()
 
     def oracle(self, solver: str) -> ca.Function:
-        """The NLP with its exact derivatives, compiled for ``solver`` (cached on disk)."""
-        return nlp_oracle(self._expressions, self._derivatives, solver, name="lift",
-                          fingerprint=self._fingerprint)
+        """The NLP with its exact derivatives, compiled for ``solver`` (cached on disk).
+
+        Its library holds the placement of the blocks and links against the
+        shape's kernel library, so a new N or solver compiles only that part.
+        """
+        link = () if self.library is None else (self.library,)
+        oracle = nlp_oracle(self._expressions, self._derivatives, solver, name="lift",
+                            fingerprint=self._fingerprint, link=link)
+        if link and not kernels.is_compiled(oracle):
+            # No compiled placement over compiled kernels: the whole NLP from the SX
+            # kernels instead, expanded, as without a compiler.
+            expressions, derivatives = self._graph(self._sx_functions())
+            oracle = nlp_oracle(expressions, derivatives, solver, name="lift")
+        return oracle
 
     def solver(self, name: str, options: dict) -> ca.Function:
         """An nlpsol of this NLP (built once per option set)."""
@@ -585,7 +631,7 @@ class StageProblem:
         """The paper's effort at w, whatever the criterion: Simpson's rule of sum (M/S)^2 [s]."""
         m = self.unpack(w)
         par = unpack_params(np.asarray(params, float))
-        h = float(par["duration"][0]) / self.n
+        h = float(par["step"][0])
         q, qd, qdd, jerk = m["q"], m["qd"], m["qdd"], m["jerk"]
         mid = advance(q[:-1], qd[:-1], qdd[:-1], jerk, h / 2)
 

@@ -36,7 +36,7 @@ weights over the nodes, carried forward one stage at a time.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 import casadi as ca
@@ -87,6 +87,15 @@ class Structure:
     strength_model: StrengthModel = StrengthModel()
     criterion: str = "effort"
     layout_form: str = "disjunction"
+
+    @property
+    def stage_shape(self) -> Structure:
+        """The structure without N: all that one stage's kernels depend on.
+
+        The interval length is a parameter (``step``), so a problem of any N
+        shares the compiled stage kernels of its shape.
+        """
+        return replace(self, intervals=0)
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ def test_a_stored_problem_evaluates_like_a_built_one(store):
     rng = np.random.default_rng(11)
     for key in ("stage", "last"):
         for part, _ in KERNEL_PARTS:
-            a, b = built.kernel[key][part], loaded.kernel[key][part]
+            a, b = built._sx_functions()[key][part], loaded._sx_functions()[key][part]
             args = _inputs(a, rng)
             for x, y in zip(a(*args) if a.n_out() > 1 else [a(*args)],
                             b(*args) if b.n_out() > 1 else [b(*args)], strict=True):
@@ -60,7 +60,9 @@ def test_the_key_follows_shape_template_and_code(store, monkeypatch):
     other = dynamics_for(load_model(1.6, 60.0)).numbers
     assert other.template == template
     assert not np.allclose(other.values, dyn.numbers.values)
-    assert kernel_store.problem_key(template, _structure(intervals=N + 1)) != key
+    # N is a parameter of the stage kernels (the interval length), not part of the key.
+    assert kernel_store.problem_key(template, _structure(intervals=N + 1).stage_shape) == \
+        kernel_store.problem_key(template, _structure().stage_shape)
     assert kernel_store.problem_key(
         template, _structure(constraints=Constraints().without("box_head"))) != key
     kernel_store.source_digest.cache_clear()
@@ -76,14 +78,55 @@ def test_a_damaged_file_is_rebuilt(store):
     built = StageProblem(dyn, _structure(layout_form="disjunction"))
     path = store / f"problem_{built.key}.casadi.gz"
     path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])  # a full disk, say
-    names = tuple(k + s for k in ("stage", "last") for _, s in KERNEL_PARTS)
-    assert kernel_store.load(built.key, names) is None
+    assert kernel_store.load(built.key, built.kernel_names) is None
+    for library in store.glob("kernels_*.so"):  # else the compiled kernels need no SX
+        library.unlink()
     again = StageProblem(dyn, _structure(layout_form="disjunction"))
     assert again.nw == built.nw
-    assert kernel_store.load(built.key, names) is not None  # written whole again
+    assert kernel_store.load(built.key, built.kernel_names) is not None  # written whole again
 
 
 def test_no_compile_leaves_the_store_alone(store, monkeypatch):
     monkeypatch.setenv("LIFTSIM_NO_COMPILE", "1")
     StageProblem(dynamics_for(load_model(1.8, 96.8)), _structure())
     assert not list(store.glob("problem_*"))
+
+
+def test_problems_of_any_n_and_solver_share_one_kernel_library(store):
+    from liftsim.ocp import kernels
+
+    dyn = dynamics_for(load_model(1.8, 96.8))
+    coarse, fine = StageProblem(dyn, _structure()), StageProblem(dyn, _structure(intervals=N + 2))
+    assert coarse.library is not None and coarse.library.path == fine.library.path
+    builds = kernels.build_count()
+    for problem in (coarse, fine):
+        for solver in ("ipopt", "fatrop"):
+            assert kernels.is_compiled(problem.oracle(solver))
+    # Four oracles, each only the placement of its N, linked against the one kernel library.
+    assert kernels.build_count() == builds + 4
+    assert len(list(store.glob("kernels_*.so"))) == 1
+    assert len(list(store.glob("lift_*.so"))) == 4
+
+
+def test_an_oracle_that_does_not_compile_falls_back_to_the_sx_kernels(store, monkeypatch):
+    from liftsim.ocp import kernels
+
+    dyn = dynamics_for(load_model(1.8, 96.8))
+    problem = StageProblem(dyn, _structure(intervals=N + 1))
+    assert problem.library is not None
+    build = kernels._build
+
+    def failing(members, library, compiler, link=()):
+        if library.name.startswith("lift_"):
+            raise RuntimeError("cc: out of memory")
+        build(members, library, compiler, link)
+
+    monkeypatch.setattr(kernels, "_build", failing)
+    oracle = problem.oracle("ipopt")
+    assert not kernels.is_compiled(oracle)
+    assert oracle.class_name() == "SXFunction"  # expanded, so nlpsol can differentiate it
+    rng = np.random.default_rng(2)
+    w, p = rng.uniform(-0.5, 0.5, problem.nw), rng.uniform(0.5, 1.0, problem.np)
+    np.testing.assert_allclose(np.array(oracle(w, p)[1]).ravel(),
+                               np.array(problem.constraint_function(w, p)).ravel(),
+                               rtol=1e-12, atol=1e-12)

@@ -258,3 +258,76 @@ def test_cflags_choose_the_optimisation_and_enter_the_key(monkeypatch):
     monkeypatch.setenv(kernels.ENV_CFLAGS, "-O2 -march=native")
     assert kernels.compile_flags() == ("-O2", "-march=native", "-fPIC", "-shared")
     assert kernels.cache_key([one], True, compiler) != default
+
+
+def _two_kernels() -> list[ca.Function]:
+    x, p = ca.SX.sym("x", 3), ca.SX.sym("p")
+    return [ca.Function("ktest_value", [x, p], [ca.sin(x) * p + x[0] * x[1]]),
+            ca.Function("ktest_norm", [x], [ca.sumsqr(x) * ca.cos(x[2])])]
+
+
+@needs_compiler
+def test_a_kernel_library_is_built_once_and_a_linked_graph_calls_into_it(tmp_path):
+    calls = []
+
+    def members():
+        calls.append(1)
+        return _two_kernels()
+
+    names = ["ktest_value", "ktest_norm"]
+    lib = kernels.library("kernels", names, members, fingerprint="test-1", cache_dir=tmp_path)
+    assert lib is not None and lib.path.parent == tmp_path and calls == [1]
+    again = kernels.library("kernels", names, members, fingerprint="test-1", cache_dir=tmp_path)
+    assert again.path == lib.path and calls == [1]  # loaded, not built
+    # A graph over the compiled kernels, mapped, compiled into a library that links it.
+    X, P = ca.MX.sym("X", 3, 4), ca.MX.sym("P")
+    value, norm = lib.functions["ktest_value"], lib.functions["ktest_norm"]
+    graph = ca.Function("glue", [X, P], [value.map(4)(X, P), ca.sum2(norm.map(4)(X))])
+    glue = kernels.compiled(graph, derivatives=False, cache_dir=tmp_path, fingerprint="g",
+                            link=[lib])
+    assert kernels.is_compiled(glue)
+    reference = [f for f in _two_kernels()]
+    plain = ca.Function("plain", [X, P], [reference[0].map(4)(X, P),
+                                          ca.sum2(reference[1].map(4)(X))])
+    rng = np.random.default_rng(5)
+    args = [rng.normal(size=(3, 4)), rng.normal()]
+    for a, b in zip(_outputs(glue, args), _outputs(plain, args), strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-14)
+    # The link is by name beside it: the folder can move.
+    moved = tmp_path.parent / (tmp_path.name + "-moved")
+    tmp_path.rename(moved)
+    try:
+        (library,) = moved.glob("glue_*.so")
+        np.testing.assert_allclose(_outputs(ca.external("glue", str(library)), args)[1],
+                                   _outputs(plain, args)[1], rtol=1e-14)
+    finally:
+        moved.rename(tmp_path)
+
+
+@needs_compiler
+def test_a_kernel_library_follows_its_fingerprint_and_refuses_misnamed_members(tmp_path):
+    names = ["ktest_value", "ktest_norm"]
+    one = kernels.library("kernels", names, _two_kernels, fingerprint="a", cache_dir=tmp_path)
+    two = kernels.library("kernels", names, _two_kernels, fingerprint="b", cache_dir=tmp_path)
+    assert one.path != two.path
+    with pytest.raises(InputError, match="members"):
+        kernels.library("kernels", names[::-1], _two_kernels, fingerprint="c",
+                        cache_dir=tmp_path)
+
+
+def test_without_compiling_a_kernel_library_is_none(tmp_path, monkeypatch):
+    monkeypatch.setenv(kernels.ENV_NO_COMPILE, "1")
+    assert kernels.library("kernels", ["ktest_value", "ktest_norm"], _two_kernels,
+                           fingerprint="a", cache_dir=tmp_path) is None
+    assert not list(tmp_path.iterdir())
+
+
+@needs_compiler
+def test_a_linked_library_outside_the_cache_folder_is_refused(tmp_path):
+    lib = kernels.library("kernels", ["ktest_value", "ktest_norm"], _two_kernels,
+                          fingerprint="a", cache_dir=tmp_path / "one")
+    X = ca.MX.sym("X", 3)
+    graph = ca.Function("glue", [X], [lib.functions["ktest_norm"](X)])
+    # The caller's mistake, not a build problem: raised, not a fallback to the VM.
+    with pytest.raises(InputError, match="link"):
+        kernels.compiled(graph, derivatives=False, cache_dir=tmp_path / "two", link=[lib])

@@ -29,7 +29,7 @@ def _point(problem: StageProblem, rng: np.random.Generator) -> tuple[np.ndarray,
     from liftsim.ocp.problem import parameter_vector
 
     w = rng.uniform(-0.5, 0.5, problem.nw)
-    values = {"duration": [2.0], "load": [8.0], "box_width": [0.3], "box_height": [0.3],
+    values = {"step": [0.5], "load": [8.0], "box_width": [0.3], "box_height": [0.3],
               "table_edge": [0.35], "table_top": [1.3], "table_underside": [1.26],
               "tolerance": [0.02], "strength_flexion": [300, 400, 500, 180, 200],
               "strength_extension": [500, 600, 600, 250, 140], "cg_margin": [0.005],
@@ -43,13 +43,17 @@ def _point(problem: StageProblem, rng: np.random.Generator) -> tuple[np.ndarray,
 def test_derivatives_equal_algorithmic_differentiation(problem):
     """The assembled gradient, Jacobian and Hessian equal CasADi's AD of the NLP."""
     rng = np.random.default_rng(3)
-    e, d = problem._expressions, problem._derivatives
+    # AD needs the SX kernels; the problem's own derivatives call the compiled ones.
+    e, d = problem._graph(problem._sx_functions())
     w, p = e["x"], e["p"]
     lam_f, lam_g = d.lam_f, d.lam_g
+    lag = lam_f * e["f"] + ca.dot(lam_g, e["g"])
     ad = ca.Function("ad", [w, p, lam_f, lam_g], [
-        ca.gradient(e["f"], w), ca.jacobian(e["g"], w),
-        ca.triu(ca.hessian(lam_f * e["f"] + ca.dot(lam_g, e["g"]), w)[0])])
-    mine = ca.Function("mine", [w, p, lam_f, lam_g], [d.grad_f, d.jac_g, d.hess_lag])
+        ca.gradient(e["f"], w), ca.jacobian(e["g"], w), ca.triu(ca.hessian(lag, w)[0]),
+        ca.gradient(lag, p)])
+    e, d = problem._expressions, problem._derivatives
+    mine = ca.Function("mine", [e["x"], e["p"], d.lam_f, d.lam_g],
+                       [d.grad_f, d.jac_g, d.hess_lag, d.grad_lag_p])
     wv, pv = _point(problem, rng)
     lf, lg = 0.7, rng.normal(size=problem.ng)
     for a, b in zip(ad(wv, pv, lf, lg), mine(wv, pv, lf, lg), strict=True):
