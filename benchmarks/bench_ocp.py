@@ -91,6 +91,7 @@ import argparse
 import json
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import tarfile
@@ -161,8 +162,8 @@ def export(ref: str, folder: Path) -> Path:
     return folder / "src"
 
 
-def run(src: Path, spec: dict) -> dict:
-    env = {**os.environ, "PYTHONPATH": str(src)}
+def run(src: Path, spec: dict, env: dict | None = None) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(src), **(env or {})}
     out = subprocess.run([sys.executable, "-c", CHILD, json.dumps(spec)], capture_output=True,
                          text=True, env=env, cwd=src)
     if out.returncode != 0:
@@ -254,6 +255,19 @@ def main() -> None:
     for height, mass in ((1.63, 62.0), (1.91, 121.0)):
         r = run(ROOT, {"scenario": SCENARIOS["table"], "N": 50, "subject": [height, mass]})
         print(line(f"new subject {height} m", "new fatrop", 50, r), flush=True)
+    # A grid never solved before: the stage kernels do not depend on N, so only the
+    # oracles' placement of the blocks compiles (before session 5, a whole build: 45-110 s
+    # per stage). A cache folder holding only the kernel libraries makes sure of that.
+    sys.path.insert(0, str(ROOT))
+    from liftsim.ocp import kernels
+
+    with tempfile.TemporaryDirectory(prefix="bench-grid-") as cache:
+        for library in kernels.cache_directory().glob("kernels_*.so"):
+            shutil.copy2(library, cache)
+        for n in (37, 75):
+            r = run(ROOT, {"scenario": SCENARIOS["table"], "N": n},
+                    env={kernels.ENV_CACHE_DIR: cache})
+            print(line("new N, kernels cached", "new fatrop", n, r), flush=True)
     scenario = SCENARIOS["table"]
     print(f"whole `liftsim solve {scenario}` process, warm cache (median of 3): "
           f"cold start {process_wall(scenario):.2f} s, library start "

@@ -17,6 +17,35 @@ from liftsim.body.model import load_model
 # Set for the whole run, so the CLI and notebook subprocesses share the cache.
 os.environ.setdefault("LIFTSIM_CFLAGS", "-O0")
 
+#: Test files (and notebooks) of a minute or more on the 2-core CI machine, longest
+#: first: started first, so that the last minutes of a run are not one worker
+#: finishing a long file while the other idles.
+LONG_FIRST = (
+    "tests/sweep/test_sweep.py", "tests/analysis/test_ergonomics.py",
+    "notebook:04_sweep.ipynb", "tests/cli/test_bad_input.py", "tests/ocp/test_kernel_store.py",
+    "notebook:02_what_if.ipynb", "tests/ocp/test_ocp.py", "notebook:03_your_own_lift.ipynb",
+    "tests/cli/test_faults.py", "tests/cli/test_demo.py", "tests/test_wheel.py",
+)
+
+
+def _group(item: pytest.Item) -> str:
+    """The test's share of work for ``--dist loadgroup``: its file, or its own notebook."""
+    if item.originalname == "test_notebook_executes":
+        return "notebook:" + item.callspec.params["name"]
+    return item.nodeid.split("::")[0]
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """One xdist group per file (its module fixtures are solved once), one per notebook.
+
+    Every worker collects in the same order, so the order is deterministic.
+    """
+    for item in items:
+        if not any(item.iter_markers("xdist_group")):
+            item.add_marker(pytest.mark.xdist_group(_group(item)))
+    rank = {name: i for i, name in enumerate(LONG_FIRST)}
+    items.sort(key=lambda item: rank.get(_group(item), len(rank)))  # stable: files keep order
+
 
 @pytest.fixture(scope="session", params=SUBJECTS, ids=SUBJECT_IDS)
 def human(request):

@@ -51,10 +51,24 @@ def status_of(stats: dict[str, Any], max_iterations: int) -> tuple[str, str]:
         if flag == FATROP_ACCEPTABLE:
             # Converged to its acceptable tolerance; the caller checks feasibility.
             return "success", "fatrop: converged to the acceptable tolerance"
-        if int(stats.get("iter_count", 0)) >= max_iterations:
+        if iterations(stats) >= max_iterations:
             return "iteration_limit", f"fatrop: iteration limit (flag {flag})"
         return "solver_error", f"fatrop: stopped (flag {flag})"
     return "solver_error", message
+
+
+def iterations(stats: dict) -> int:
+    """The iterations a solve ran, from its ``stats()``; -1 if unknown.
+
+    fatrop's own count leaves out its restoration phase, which may run for most of
+    a failed solve (103 counted against 1001 run on a 12 kg lift onto a 1.0 m
+    table). Every iteration, restoration included, evaluates the Hessian once, so
+    that count is used instead.
+    """
+    counted = int(stats.get("iter_count", -1))
+    if "fatrop" in stats:
+        return max(counted, int(stats.get("n_call_nlp_hess_l", -1)))
+    return counted
 
 
 def solver_options(options: Options, solver: str, warm: bool = False,

@@ -18,7 +18,7 @@ import numpy as np
 from liftsim.body.dynamics import Dynamics
 from liftsim.ocp.problem import StageProblem, problem_for
 from liftsim.ocp.rules import Structure
-from liftsim.ocp.settings import solver_options, status_of
+from liftsim.ocp.settings import iterations, solver_options, status_of
 from liftsim.options import Options
 from liftsim.solution import StageStats
 from liftsim.subject import Subject
@@ -199,7 +199,7 @@ class StageRunner:
         if status == "success" and _violation(problem, w, self.params, lbx, ubx, lbg, ubg) > 1e-5:
             status, message = "solver_error", message + " (but constraints violated)"
         stats = StageStats(name=name, return_status=message, status=status,
-                           iterations=int(raw.get("iter_count", -1)), solve_time_s=elapsed,
+                           iterations=iterations(raw), solve_time_s=elapsed,
                            build_time_s=build, objective=float(sol["f"]),
                            variables=problem.nw, constraints=problem.ng)
         self.stats.append(stats)

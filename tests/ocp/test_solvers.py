@@ -109,3 +109,16 @@ def test_iteration_limit_and_time_limit_are_obeyed():
     assert not sol.success and sol.status == "iteration_limit"
     assert any("iteration 1," in line for line in lines)  # IPOPT reports every iteration
     assert len(sol.stages) == 1  # stopped in the first stage, nothing after it
+
+
+def test_fatrop_iterations_count_its_restoration_phase():
+    from liftsim.ocp.settings import iterations, status_of
+
+    # The stats of a failed fatrop stage: 103 iterations counted, 1001 run (restoration).
+    stats = {"iter_count": 103, "n_call_nlp_hess_l": 1001, "success": False,
+             "return_status": "", "fatrop": {"return_flag": 4, "iterations_count": 103}}
+    assert iterations(stats) == 1001
+    assert status_of(stats, 1000)[0] == "iteration_limit"
+    assert status_of(stats, 3000)[0] == "solver_error"
+    ipopt = {"iter_count": 57, "n_call_nlp_hess_l": 58, "return_status": "Solve_Succeeded"}
+    assert iterations(ipopt) == 57 and status_of(ipopt, 1000)[0] == "success"
