@@ -30,13 +30,17 @@ strength limits; figures in its docstring):
 
 1. Recommended: :func:`liftsim.ocp.oracle.nlp_oracle`. Write the stage values,
    Jacobians and Lagrangian Hessians as small SX functions of one node or
-   interval, map them, place the mapped blocks in the NLP's sparse matrices
-   with :func:`liftsim.ocp.oracle.place_blocks`, and compile the whole oracle
-   into one library, for IPOPT or fatrop. Function evaluation then costs about
-   a sixth of the expanded SX NLP's per iteration (Hessian and Jacobian alike),
-   one cold build takes seconds (0.8 MB of C), a warm load milliseconds.
-   Pass a ``fingerprint`` (a hash of the kernels' ``serialize()`` and of the
-   layout) so that a warm start does not serialize the big MX graph.
+   interval, compile them once into a :func:`library` (keyed by what they
+   depend on, not by the number of stages), map the loaded kernels, place the
+   mapped blocks in the NLP's sparse matrices with
+   :func:`liftsim.ocp.oracle.place_blocks`, and compile that placement into an
+   oracle library per solver and N that links against the kernels (``link``).
+   Function evaluation then costs about a sixth of the expanded SX NLP's per
+   iteration (Hessian and Jacobian alike). On the paper lift's full stage the
+   kernel library is 2 MB of C (52 s at -O1, 11 s at -O0), the placement at
+   N = 50 another 2 MB, mostly sparsity tables (2.2 s at -O1); a warm load
+   takes milliseconds. Pass a ``fingerprint`` (a hash of what the kernels and
+   the layout depend on) so that a warm start serializes nothing.
 2. Simplest, any solver: build the NLP as MX from ``compiled(kernel).map(n)``
    and let nlpsol differentiate it; ``compiled`` then also generates the
    derivatives CasADi looks up by name, ``fwd1_``, ``adj1_`` and ``fwd1_adj1_``

@@ -16,14 +16,16 @@ min(M, 0)^2 / S_e^2``, continuously differentiable), or another criterion,
 plus a weight on the squared jerk (``Options.jerk_weight``).
 
 Every stage is one small SX function ``stage(x, u, p, weight)``, with its
-Jacobian and the Hessian of its Lagrangian written out as SX functions too;
-the NLP maps them over the stages and places the blocks in its sparse
-matrices, and :func:`liftsim.ocp.oracle.nlp_oracle` compiles the whole oracle
-with those exact derivatives into one cached library (CasADi's virtual machine
-where no compiler exists). The problem is parametric in the task (lift time,
-load, box, table, strengths) and in the body's numbers (segment lengths,
-masses, inertias: :mod:`liftsim.body.numbers`), so one built solver serves every
-task and every subject of the same shape.
+Jacobian and the Hessian of its Lagrangian written out as SX functions too.
+They are compiled once per shape, whatever N, into a kernel library
+(:func:`liftsim.ocp.kernels.library`); the NLP maps them over the stages and
+places the blocks in its sparse matrices, and
+:func:`liftsim.ocp.oracle.nlp_oracle` compiles that placement, linked against
+the kernels, into one cached library per N and solver (CasADi's virtual machine
+evaluates the SX kernels where no compiler exists). The problem is parametric
+in the task (interval length, load, box, table, strengths) and in the body's
+numbers (segment lengths, masses, inertias: :mod:`liftsim.body.numbers`), so
+one built solver serves every task and every subject of the same shape.
 """
 
 from __future__ import annotations
