@@ -17,8 +17,12 @@ N = 4
 
 @pytest.fixture()
 def store(tmp_path, monkeypatch):
+    from liftsim.ocp import kernels
+
     monkeypatch.setenv("LIFTSIM_CACHE_DIR", str(tmp_path))
     monkeypatch.delenv("LIFTSIM_NO_COMPILE", raising=False)
+    # Libraries this process loaded from another folder (other test files) do not count.
+    monkeypatch.setattr(kernels, "_loaded", {})
     return tmp_path
 
 
