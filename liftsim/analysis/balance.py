@@ -37,15 +37,13 @@ def _feet(dynamics: Dynamics) -> tuple[float, np.ndarray]:
 
 
 def support(dynamics: Dynamics) -> tuple[float, float]:
-    """Heel and toe x of the feet [m], from the model's ``heel`` and ``toe`` frames."""
-    model = dynamics.model
-    xs = []
-    for name in ("heel", "toe"):
-        frame = model.frames[model.getFrameId(name)]
-        if frame.parentJoint != 0:
-            raise ValueError(f"frame {name!r} is not on the fixed base")
-        xs.append(float(frame.placement.translation[0]))
-    return xs[0], xs[1]
+    """Heel and toe x of the feet [m], from the model's ``heel`` and ``toe`` frames.
+
+    The OCP's balance rule reads the same numbers (:attr:`Dynamics.feet`); a frame
+    that is not on the fixed base raises :class:`~liftsim.errors.ModelError`.
+    """
+    feet = dynamics.feet()  # no inputs: CasADi returns the outputs by name
+    return float(feet["heel_x"]), float(feet["toe_x"])
 
 
 def ground_reaction(dynamics: Dynamics, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
