@@ -186,6 +186,23 @@ def line(case: str, label: str, n: int, r: dict) -> str:
             f"{r['effort']:9.4f}  {stages}")
 
 
+#: The issue's goal for one solve from defaults [s].
+GOAL_S = 0.1
+
+
+def budget(cold: dict, library: dict | None) -> str:
+    """Where a cold solve's time goes, and what the goal would need at this cost per iteration."""
+    its = max(cold["iterations"], 1)
+    per_it = cold["solve"] / its
+    need = GOAL_S / per_it
+    text = (f"{'':<22s}where the time goes: {its} iterations x {1e3 * per_it:.1f} ms = "
+            f"{cold['solve']:.2f} s; {GOAL_S} s needs <= {need:.0f} iterations at this cost "
+            f"(or {1e3 * GOAL_S / its:.2f} ms per iteration at this count)")
+    if library and "error" not in library:
+        text += f"; a library start takes {library['iterations']}"
+    return text
+
+
 def process_wall(scenario: str, *extra: str, repeat: int = 3) -> float:
     """Median wall time of a whole ``liftsim solve`` process (warm kernel cache) [s]."""
     times = []
@@ -234,6 +251,8 @@ def main() -> None:
                               f"{cold['iterations']} iterations, criterion "
                               f"{lib['criterion'] / cold['criterion'] - 1:+.2%}{flag}",
                               flush=True)
+                    if kind == "defaults" and "error" not in cold:
+                        print(budget(cold, dict(rows).get("new library")), flush=True)
                     ok = [r for _, r in rows if "error" not in r]
                     if base is not None and len(ok) == len(rows) and "today" == rows[0][0]:
                         today, new = rows[0][1], rows[1][1]

@@ -1,0 +1,96 @@
+"""The kernel cache folder: what it holds, and clearing it.
+
+Three kinds of file live in :func:`liftsim.ocp.kernels.cache_directory`:
+
+* ``kernels_<key>.so``: one problem shape's compiled stage kernels (any N, either
+  solver), the costly build;
+* ``lift_<key>.so`` (and other ``<name>_<key>.so``): an NLP oracle of one N and
+  solver, linked against its shape's kernels, or another compiled function;
+* ``problem_<key>.casadi.gz``: a shape's stage functions as serialized SX
+  (:mod:`liftsim.ocp.kernel_store`), read only when its kernels must be built again.
+
+Nothing prunes the folder by itself; every file is rebuilt on demand, so
+clearing it costs only the next builds. A process that has a library loaded
+keeps using it after the file is deleted (the system keeps the mapping).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+from liftsim.ocp import kernels
+
+#: File kinds by how their names start and end, in report order.
+KINDS = (("kernel libraries", "kernels_", ".so"), ("stored problems", "problem_", ".casadi.gz"),
+         ("other libraries", "", ".so"))
+
+
+@dataclass(frozen=True)
+class CacheContents:
+    """What the cache folder holds.
+
+    Args:
+        folder: the cache folder (it may not exist yet)
+        counts: number of files per kind (:data:`KINDS`)
+        sizes: bytes per kind
+    """
+
+    folder: Path
+    counts: dict[str, int]
+    sizes: dict[str, int]
+
+    @property
+    def total_bytes(self) -> int:
+        """Bytes of every cached file."""
+        return sum(self.sizes.values())
+
+    def summary(self) -> str:
+        """One line per kind, then the total."""
+        lines = [f"kernel cache: {self.folder}"]
+        for kind, _, _ in KINDS:
+            lines.append(f"  {kind:<17s}{self.counts[kind]:>5d}  {self.sizes[kind] / 1e6:8.1f} MB")
+        lines.append(f"  {'total':<17s}{sum(self.counts.values()):>5d}  "
+                     f"{self.total_bytes / 1e6:8.1f} MB")
+        return "\n".join(lines)
+
+
+def _kind(name: str) -> str | None:
+    for kind, start, end in KINDS:
+        if name.startswith(start) and name.endswith(end):
+            return kind
+    return None
+
+
+def contents(folder: Path | None = None) -> CacheContents:
+    """Count and size the cached files (default folder: :func:`kernels.cache_directory`)."""
+    folder = kernels.cache_directory() if folder is None else Path(folder)
+    counts = {kind: 0 for kind, _, _ in KINDS}
+    sizes = dict(counts)
+    if folder.is_dir():
+        for path in folder.iterdir():
+            kind = _kind(path.name)
+            if kind is not None and path.is_file():
+                with contextlib.suppress(OSError):  # removed meanwhile by another process
+                    sizes[kind] += path.stat().st_size
+                    counts[kind] += 1
+    return CacheContents(folder, counts, sizes)
+
+
+def clear(folder: Path | None = None) -> CacheContents:
+    """Delete every cached file, lock and abandoned build; returns what was there.
+
+    Only liftsim's own files are touched: anything else in the folder stays.
+    """
+    folder = kernels.cache_directory() if folder is None else Path(folder)
+    before = contents(folder)
+    if folder.is_dir():
+        for path in folder.iterdir():
+            with contextlib.suppress(OSError):
+                if path.name.startswith(".build-") and path.is_dir():
+                    shutil.rmtree(path, ignore_errors=True)
+                elif _kind(path.name) is not None or path.suffix == ".lock":
+                    path.unlink()
+    return before
