@@ -218,15 +218,8 @@ def compiled(function: ca.Function, *, derivatives: bool = True,
     """
     if not isinstance(function, ca.Function):
         raise InputError("function", type(function).__name__, "a casadi.Function")
-    if compilation_disabled():
-        log.debug("%s=1: %s is evaluated by CasADi's virtual machine", ENV_NO_COMPILE,
-                  function.name())
-        return function
-    compiler = find_compiler()
+    compiler = _usable_compiler(function.name())
     if compiler is None:
-        _warn_once("no-compiler", "no C compiler found (CC=%r); CasADi functions are "
-                   "evaluated by its virtual machine, which is slower",
-                   os.environ.get("CC", ""))
         return function
     try:
         linked = "".join(f"link:{lib.path.name}" for lib in link)
@@ -242,13 +235,29 @@ def compiled(function: ca.Function, *, derivatives: bool = True,
                                 lambda: kernel_functions(function, derivatives) + list(companions))
         kernel = kernel[function.name()]
     except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
-        _warn_once("build-failed", "compiling %s failed, so CasADi's virtual machine "
-                   "evaluates it (later failures are logged at debug level): %s",
-                   function.name(), exc)
-        log.debug("compiling %s failed: %s", function.name(), exc)
+        _build_failed(function.name(), exc)
         return function
     _loaded[key] = kernel
     return kernel
+
+
+def _usable_compiler(name: str) -> Compiler | None:
+    """The compiler to build ``name`` with; None (and why, logged) to leave it to the VM."""
+    if compilation_disabled():
+        log.debug("%s=1: %s is evaluated by CasADi's virtual machine", ENV_NO_COMPILE, name)
+        return None
+    compiler = find_compiler()
+    if compiler is None:
+        _warn_once("no-compiler", "no C compiler found (CC=%r); CasADi functions are "
+                   "evaluated by its virtual machine, which is slower",
+                   os.environ.get("CC", ""))
+    return compiler
+
+
+def _build_failed(name: str, exc: Exception) -> None:
+    _warn_once("build-failed", "compiling %s failed, so CasADi's virtual machine "
+               "evaluates it (later failures are logged at debug level): %s", name, exc)
+    log.debug("compiling %s failed: %s", name, exc)
 
 
 @dataclass(frozen=True)
@@ -281,13 +290,8 @@ def library(name: str, names: Sequence[str], members: Callable[[], Sequence[ca.F
         The loaded library, or None when compiling is disabled, impossible or
         failed (logged once): the caller then evaluates ``members()`` in the VM.
     """
-    if compilation_disabled():
-        return None
-    compiler = find_compiler()
+    compiler = _usable_compiler(name)
     if compiler is None:
-        _warn_once("no-compiler", "no C compiler found (CC=%r); CasADi functions are "
-                   "evaluated by its virtual machine, which is slower",
-                   os.environ.get("CC", ""))
         return None
     digest = hashlib.sha256()
     for part in (_LAYOUT, "library", ca.__version__, compiler.identity,
@@ -307,9 +311,7 @@ def library(name: str, names: Sequence[str], members: Callable[[], Sequence[ca.F
     try:
         functions = _load_or_build(names, path, compiler, (), checked)
     except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
-        _warn_once("build-failed", "compiling %s failed, so CasADi's virtual machine "
-                   "evaluates it (later failures are logged at debug level): %s", name, exc)
-        log.debug("compiling %s failed: %s", name, exc)
+        _build_failed(name, exc)
         return None
     return Library(path, functions)
 
