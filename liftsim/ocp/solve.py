@@ -156,11 +156,12 @@ def _box_in_front_of_knees(run: StageRunner, dynamics: Dynamics) -> bool:
     return True
 
 
-def _cold_stages(run: StageRunner, dynamics: Dynamics) -> Stage:
+def _cold_stages(run: StageRunner, dynamics: Dynamics, fallback: bool = True) -> Stage:
     """``smooth`` (box in front of the knee, no table rule) then ``full`` (disjunctions).
 
     ``full`` starts from the minimum-jerk motion instead when ``smooth`` cannot
-    hold next to an end posture (box behind the knee) or fails.
+    hold next to an end posture (box behind the knee) or fails. ``fallback``:
+    whether a ``full`` that fatrop fails is retried with IPOPT at once.
     """
     o, t, s = run.options, run.task, run.subject
     _, q, qd, qdd, jerk = minimum_jerk(run.q0, run.q1, t.duration, o.intervals)
@@ -170,7 +171,8 @@ def _cold_stages(run: StageRunner, dynamics: Dynamics) -> Stage:
         # The smooth stage's "box in front of the knee" cannot hold next to an end
         # posture with the box behind the knee (a deep squat): the full rules directly.
         problem = run.problem(dynamics, _structure(o, t, s, "disjunction"))
-        return run.run("full", problem, problem.pack(q, qd, qdd, jerk, run.params), None)
+        return run.run("full", problem, problem.pack(q, qd, qdd, jerk, run.params), None,
+                       fallback=fallback)
     modes = run.problem(dynamics, _structure(o, t, s, "modes"))
     smooth = run.run("smooth", modes, modes.pack(q, qd, qdd, jerk, run.params),
                      sched.in_front_of_knee(modes) if cons.box_knee else {})
@@ -178,10 +180,11 @@ def _cold_stages(run: StageRunner, dynamics: Dynamics) -> Stage:
         return smooth
     full = run.problem(dynamics, _structure(o, t, s, "disjunction"))
     if not smooth.success:
-        return run.run("full", full, full.pack(q, qd, qdd, jerk, run.params), None)
+        return run.run("full", full, full.pack(q, qd, qdd, jerk, run.params), None,
+                       fallback=fallback)
     m = modes.unpack(smooth.w)
     return run.run("full", full, full.pack(m["q"], m["qd"], m["qdd"], m["jerk"], run.params),
-                   None)
+                   None, fallback=fallback)
 
 
 def solve(subject: Subject, task: Task, options: Options | None = None,
@@ -237,8 +240,13 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
         result = _warm_stages(run, dynamics, guess)
         origin["used"] = result.success
     if (result is None or (not result.success and cold_fallback)) and not run.out_of_time():
-        result = _cold_stages(run, dynamics)
-        if not result.success and origin is None and not run.out_of_time():
+        # Without a guess of the caller's, a full stage that fatrop fails tries the
+        # library before IPOPT: on the lifts measured (10-15 kg onto a 1.0 m table,
+        # N = 16 and 30) IPOPT from the cold start ended infeasible after 250-530
+        # iterations every time, where the library start converged in 28-41.
+        library_next = origin is None
+        result = _cold_stages(run, dynamics, fallback=not library_next)
+        if not result.success and library_next and not run.out_of_time():
             # A cold start can stall in the disjunctions (a table at chest height, say)
             # where a solved neighbour's order of contacts leads straight to a solution.
             guess, origin = _library_guess(subject, task, dynamics, q0, q1)
@@ -248,6 +256,8 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
                 origin["used"] = retry.success
                 if retry.success:
                     result = retry
+        if result.ipopt_may_help and not run.out_of_time():
+            result = run.ipopt_retry(result)
     problem, w = result.problem, result.w
     nodes = problem.unpack(w)
     X = np.hstack([nodes["q"], nodes["qd"], nodes["qdd"]]).T

@@ -60,11 +60,19 @@ class Stage:
     lbg: np.ndarray
     ubg: np.ndarray
     stats: StageStats
+    solver: str = "ipopt"
+    #: where the solve started, for a retry by another solver: (w0, warm)
+    start: tuple | None = None
 
     @property
     def success(self) -> bool:
         """Whether the stage converged with its constraints met."""
         return self.stats.status == "success"
+
+    @property
+    def ipopt_may_help(self) -> bool:
+        """Whether the stage failed with fatrop and IPOPT has not tried it yet."""
+        return not self.success and self.solver == "fatrop" and self.start is not None
 
 
 class _IterationReport(ca.Callback):
@@ -148,8 +156,8 @@ class StageRunner:
         return self.deadline is not None and _time.perf_counter() > self.deadline
 
     def run(self, name: str, problem: StageProblem, w0: np.ndarray, schedule: dict | None,
-            warm: tuple[np.ndarray, np.ndarray] | bool = False, solver: str | None = None
-            ) -> Stage:
+            warm: tuple[np.ndarray, np.ndarray] | bool = False, solver: str | None = None,
+            fallback: bool = True) -> Stage:
         """Solve one stage; fatrop failures are retried with IPOPT.
 
         Args:
@@ -159,15 +167,22 @@ class StageRunner:
             schedule: the mode schedule (mode form), or None
             warm: True for a near-optimal guess, or its multipliers (lam_g, lam_x)
             solver: the solver, default ``options.solver``
+            fallback: retry a fatrop failure with IPOPT now (False: leave it to the
+                caller, :meth:`ipopt_retry`, after something cheaper has been tried)
         """
         lbx, ubx = problem.variable_bounds(self.limits, self.q0, self.q1, self.use)
         lbg, ubg = problem.bounds(self.limits, schedule)
         solver = solver or self.options.solver
         result = self._solve(name, problem, solver, w0, warm, schedule, (lbx, ubx, lbg, ubg))
-        if not result.success and solver == "fatrop" and not self.out_of_time():
-            result = self._solve(f"{name}-ipopt", problem, "ipopt", w0, warm, schedule,
-                                 (lbx, ubx, lbg, ubg))
+        if fallback and result.ipopt_may_help and not self.out_of_time():
+            result = self.ipopt_retry(result)
         return result
+
+    def ipopt_retry(self, failed: Stage) -> Stage:
+        """A stage fatrop failed, solved again by IPOPT from the same start."""
+        w0, warm = failed.start
+        return self._solve(f"{failed.stats.name}-ipopt", failed.problem, "ipopt", w0, warm,
+                           failed.schedule, (failed.lbx, failed.ubx, failed.lbg, failed.ubg))
 
     def _solve(self, name: str, problem: StageProblem, solver_name: str, w0: np.ndarray,
                warm: tuple | bool, schedule: dict | None, bnds: tuple) -> Stage:
@@ -207,7 +222,8 @@ class StageRunner:
             self.progress(f"stage {name}: {status} ({message}) in {stats.iterations} "
                           f"iterations, {elapsed:.2f} s, objective {stats.objective:.4f}")
         return Stage(problem, schedule, w, np.array(sol["lam_g"]).ravel(),
-                      np.array(sol["lam_x"]).ravel(), lbx, ubx, lbg, ubg, stats)
+                     np.array(sol["lam_x"]).ravel(), lbx, ubx, lbg, ubg, stats,
+                     solver=solver_name, start=(w0, warm))
 
 
 def _violation(problem: StageProblem, w: np.ndarray, params: np.ndarray, lbx: np.ndarray,

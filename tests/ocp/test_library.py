@@ -93,11 +93,11 @@ def test_a_failed_cold_start_is_retried_from_the_library(monkeypatch):
 
     real = solve_module._cold_stages
 
-    def starved(run, dynamics):
+    def starved(run, dynamics, fallback=True):
         # Three iterations per stage: the cold stages cannot converge.
         options, run.options = run.options, replace(run.options, max_iterations=3)
         try:
-            return real(run, dynamics)
+            return real(run, dynamics, fallback)
         finally:
             run.options = options
 
@@ -110,6 +110,40 @@ def test_a_failed_cold_start_is_retried_from_the_library(monkeypatch):
     names = [s.name for s in sol.stages]
     assert names[0] == "smooth" and "warm" in names
     assert [s.status for s in sol.stages][0] != "success"
+    # The failed full stage goes to the library before IPOPT, which then is not needed.
+    assert "full" in names and "full-ipopt" not in names
+
+
+def test_ipopt_retries_the_full_stage_when_the_library_start_fails_too(monkeypatch):
+    from dataclasses import replace
+
+    from liftsim.ocp import solve as solve_module
+    from liftsim.scenario import load_scenario
+
+    real_cold, real_warm = solve_module._cold_stages, solve_module._warm_stages
+
+    def starved_fatrop(run, dynamics, fallback=True):
+        # fatrop gets three iterations and fails; IPOPT, later, gets the usual limit.
+        options = run.options
+        run.options = replace(options, max_iterations=3)
+        try:
+            stage = real_cold(run, dynamics, fallback)
+        finally:
+            run.options = options
+        return stage
+
+    def failing_library(run, dynamics, guess):
+        stage = real_warm(run, dynamics, guess)
+        stage.stats = replace(stage.stats, status="solver_error")
+        return stage
+
+    monkeypatch.setattr(solve_module, "_cold_stages", starved_fatrop)
+    monkeypatch.setattr(solve_module, "_warm_stages", failing_library)
+    sc = load_scenario("paper_lift")
+    sol = solve_module.solve(sc.subject, sc.task, replace(sc.options, intervals=12))
+    names = [s.name for s in sol.stages]
+    assert names[-1] == "full-ipopt" and "warm" in names, names
+    assert sol.success and not sol.extra["warm_start"]["used"]
 
 
 def test_a_failed_library_entry_is_retried_from_the_nearest_table_of_its_subject():
