@@ -222,14 +222,16 @@ def main() -> None:
     parser.add_argument("--baseline", default=BASELINE, help="git revision of 'today'")
     parser.add_argument("--intervals", type=int, nargs="+", default=[50, 100])
     parser.add_argument("--skip-baseline", action="store_true")
+    parser.add_argument("--setup-only", action="store_true",
+                        help="only the set-up rows: new subject, new N, whole process")
     args = parser.parse_args()
     print(f"liftsim OCP benchmark: python {platform.python_version()}, {os.cpu_count()} CPUs, "
           f"{platform.machine()}; today = {args.baseline}, new = this tree")
     print(HEADER)
     print("-" * len(HEADER))
     with tempfile.TemporaryDirectory(prefix="bench-ocp-") as tmp:
-        base = None if args.skip_baseline else export(args.baseline, Path(tmp))
-        for n in args.intervals:
+        base = None if args.skip_baseline or args.setup_only else export(args.baseline, Path(tmp))
+        for n in [] if args.setup_only else args.intervals:
             for kind in ("paper", "defaults"):
                 for table, scenario in SCENARIOS.items():
                     case = f"{kind}, {table}"
