@@ -83,6 +83,43 @@ warm start from the +10 % load's solution lands 0.12 % above the cold solve
 without the table (flagged). Whole ``liftsim solve`` process with the table,
 warm cache, under the same load: 10.7 s from a cold start, 3.7 s from the
 library.
+
+Session 5 (stage kernels compiled once per shape, N-independent; fatrop's
+iterations counted with its restoration phase), heavily loaded (test runs
+beside it: compare within the run; a quiet fatrop iteration costs 6-9 ms),
+empty kernel cache at -O1:
+
+======================  ===========  ====  =====  =======  =====  =======  =========
+case                    formulation  N     iters  solve s  ms/it  build s  criterion
+======================  ===========  ====  =====  =======  =====  =======  =========
+paper, table            today        50    198    13.59    68.7   11.49    0.444736
+paper, table            new fatrop   50    192    4.30     22.4   61.58    0.444745
+paper, table            new ipopt    50    197    9.07     46.0   4.43     0.444736
+paper, no table         today        50    141    9.77     69.3   10.95    0.430607
+paper, no table         new fatrop   50    187    2.94     15.7   56.77    0.430851
+defaults, table         today        50    101    6.10     60.4   12.73    0.823810
+defaults, table         new fatrop   50    146    4.02     27.5   114.88   0.832448
+defaults, table         new ipopt    50    159    16.94    106.5  5.98     0.840692
+defaults, table         new library  50    21     0.59     28.0   1.38     0.830557
+defaults, no table      new fatrop   50    181    4.97     27.4   120.24   0.656838
+defaults, no table      new library  50    116    2.35     20.3   1.10     0.656838
+paper, table            new fatrop   100   361    23.67    65.6   9.24     0.438274
+defaults, table         new fatrop   100   207    13.32    64.4   21.83    0.843335
+defaults, table         new library  100   28     1.66     59.2   3.21     0.828854
+warm +10 %, table       new          50    14     0.48     34.3   0.18     0.471814
+======================  ===========  ====  =====  =======  =====  =======  =========
+
+The "build" column shows the new split: the first process of a shape compiles
+its kernel library (57-61 s per stage form at -O1, so 115-120 s for the two
+forms of the defaults); the IPOPT row of the same shape, the N = 100 rows and
+the library rows compile only their oracles' placement of the blocks (4-22 s,
+including the SX stage expressions), where each used to build everything
+again. Where the time of a cold solve goes, printed per defaults case: on the
+paper lift, N = 50, 146 iterations x 6-9 ms (quiet) = 1-1.3 s. The 0.1 s goal
+needs about 12-15 iterations at that cost, which is what a known contact
+schedule (a library start takes 21) or a multi-phase formulation with free
+switching instants would have to give. A cost per iteration below 1 ms would
+not be reachable: fatrop's own linear algebra is about 1.8 ms of the 4.4.
 """
 
 from __future__ import annotations
