@@ -86,8 +86,7 @@ library.
 
 Session 5 (stage kernels compiled once per shape, N-independent; fatrop's
 iterations counted with its restoration phase), heavily loaded (test runs
-beside it: compare within the run; a quiet fatrop iteration costs 6-9 ms),
-empty kernel cache at -O1:
+beside it: compare within the run), empty kernel cache at -O1:
 
 ======================  ===========  ====  =====  =======  =====  =======  =========
 case                    formulation  N     iters  solve s  ms/it  build s  criterion
@@ -114,12 +113,20 @@ its kernel library (57-61 s per stage form at -O1, so 115-120 s for the two
 forms of the defaults); the IPOPT row of the same shape, the N = 100 rows and
 the library rows compile only their oracles' placement of the blocks (4-22 s,
 including the SX stage expressions), where each used to build everything
-again. Where the time of a cold solve goes, printed per defaults case: on the
-paper lift, N = 50, 146 iterations x 6-9 ms (quiet) = 1-1.3 s. The 0.1 s goal
-needs about 12-15 iterations at that cost, which is what a known contact
-schedule (a library start takes 21) or a multi-phase formulation with free
-switching instants would have to give. A cost per iteration below 1 ms would
-not be reachable: fatrop's own linear algebra is about 1.8 ms of the 4.4.
+again.
+
+Where the time of a cold solve goes (paper lift, defaults, N = 50, quiet
+machine, fatrop's own timers): 146 iterations, 3.9 s; per iteration 23 ms in
+the smooth stage and 30 ms in the full one, of which the Hessian 5.9, the
+Jacobian 4.6-4.9, constraint values and gradient 0.8, and fatrop's linear
+algebra 9-15 ms (24 states and 82-86 rows per stage). The 0.1 s goal is
+about 4 such iterations. It needs both fewer iterations (a known contact
+schedule: a library start takes 21; or a multi-phase formulation with free
+switching instants) and cheaper ones (fewer rows per stage, e.g. the body
+obstacles only where the box can reach them). Set-up of a warm process
+(``--setup-only``, quiet): a new subject 1.6 s, a new N with the shape's
+kernels cached 5.5 s (N = 37) and 11 s (N = 75), the whole ``liftsim solve``
+process 6.9 s from a cold start and 3.1 s from the library.
 """
 
 from __future__ import annotations
