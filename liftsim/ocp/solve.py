@@ -156,14 +156,29 @@ def _box_in_front_of_knees(run: StageRunner, dynamics: Dynamics) -> bool:
     return True
 
 
+def cold_iteration_budget(intervals: int) -> int:
+    """Iterations a cold ``full`` stage gets when the library's start comes next.
+
+    Converging cold full stages took 54-290 iterations (N = 16-100: the paper's
+    lifts, the sweep grids); the ones that took more sat in fatrop's restoration
+    phase for up to 1000 (17-30 s), failed or ended in a poor local optimum
+    (effort 0.87 where its neighbours had 0.53-0.66), while the library start
+    then converged in 28-41 iterations (once 237).
+    """
+    return max(300, 4 * intervals)
+
+
 def _cold_stages(run: StageRunner, dynamics: Dynamics, fallback: bool = True) -> Stage:
     """``smooth`` (box in front of the knee, no table rule) then ``full`` (disjunctions).
 
     ``full`` starts from the minimum-jerk motion instead when ``smooth`` cannot
     hold next to an end posture (box behind the knee) or fails. ``fallback``:
-    whether a ``full`` that fatrop fails is retried with IPOPT at once.
+    whether a ``full`` that fatrop fails is retried with IPOPT at once; without
+    it, ``full`` also gets only :func:`cold_iteration_budget` iterations, since
+    the library's start comes next.
     """
     o, t, s = run.options, run.task, run.subject
+    cap = None if fallback else cold_iteration_budget(o.intervals)
     _, q, qd, qdd, jerk = minimum_jerk(run.q0, run.q1, t.duration, o.intervals)
     cons = o.constraints
     if not (o.continuation and cons.continuation_needed) or (
@@ -172,7 +187,7 @@ def _cold_stages(run: StageRunner, dynamics: Dynamics, fallback: bool = True) ->
         # posture with the box behind the knee (a deep squat): the full rules directly.
         problem = run.problem(dynamics, _structure(o, t, s, "disjunction"))
         return run.run("full", problem, problem.pack(q, qd, qdd, jerk, run.params), None,
-                       fallback=fallback)
+                       fallback=fallback, max_iterations=cap)
     modes = run.problem(dynamics, _structure(o, t, s, "modes"))
     smooth = run.run("smooth", modes, modes.pack(q, qd, qdd, jerk, run.params),
                      sched.in_front_of_knee(modes) if cons.box_knee else {})
@@ -181,10 +196,10 @@ def _cold_stages(run: StageRunner, dynamics: Dynamics, fallback: bool = True) ->
     full = run.problem(dynamics, _structure(o, t, s, "disjunction"))
     if not smooth.success:
         return run.run("full", full, full.pack(q, qd, qdd, jerk, run.params), None,
-                       fallback=fallback)
+                       fallback=fallback, max_iterations=cap)
     m = modes.unpack(smooth.w)
     return run.run("full", full, full.pack(m["q"], m["qd"], m["qdd"], m["jerk"], run.params),
-                   None, fallback=fallback)
+                   None, fallback=fallback, max_iterations=cap)
 
 
 def solve(subject: Subject, task: Task, options: Options | None = None,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
@@ -157,7 +157,7 @@ class StageRunner:
 
     def run(self, name: str, problem: StageProblem, w0: np.ndarray, schedule: dict | None,
             warm: tuple[np.ndarray, np.ndarray] | bool = False, solver: str | None = None,
-            fallback: bool = True) -> Stage:
+            fallback: bool = True, max_iterations: int | None = None) -> Stage:
         """Solve one stage; fatrop failures are retried with IPOPT.
 
         Args:
@@ -169,11 +169,14 @@ class StageRunner:
             solver: the solver, default ``options.solver``
             fallback: retry a fatrop failure with IPOPT now (False: leave it to the
                 caller, :meth:`ipopt_retry`, after something cheaper has been tried)
+            max_iterations: a smaller iteration limit than the options' for this
+                solve (not for an IPOPT retry)
         """
         lbx, ubx = problem.variable_bounds(self.limits, self.q0, self.q1, self.use)
         lbg, ubg = problem.bounds(self.limits, schedule)
         solver = solver or self.options.solver
-        result = self._solve(name, problem, solver, w0, warm, schedule, (lbx, ubx, lbg, ubg))
+        result = self._solve(name, problem, solver, w0, warm, schedule, (lbx, ubx, lbg, ubg),
+                             max_iterations)
         if fallback and result.ipopt_may_help and not self.out_of_time():
             result = self.ipopt_retry(result)
         return result
@@ -185,8 +188,12 @@ class StageRunner:
                            failed.schedule, (failed.lbx, failed.ubx, failed.lbg, failed.ubg))
 
     def _solve(self, name: str, problem: StageProblem, solver_name: str, w0: np.ndarray,
-               warm: tuple | bool, schedule: dict | None, bnds: tuple) -> Stage:
+               warm: tuple | bool, schedule: dict | None, bnds: tuple,
+               max_iterations: int | None = None) -> Stage:
         lbx, ubx, lbg, ubg = bnds
+        options = self.options
+        if max_iterations is not None and max_iterations < options.max_iterations:
+            options = replace(options, max_iterations=max_iterations)
         left = None if self.deadline is None else max(self.deadline - _time.perf_counter(),
                                                       1e-3)
         callback = None
@@ -194,7 +201,7 @@ class StageRunner:
             callback = _IterationReport(name, problem.nw, problem.ng, self.progress,
                                         self.deadline)
         multipliers = isinstance(warm, tuple) and solver_name == "ipopt"
-        opts = solver_options(self.options, solver_name, warm=warm is not False,
+        opts = solver_options(options, solver_name, warm=warm is not False,
                               callback=callback, time_limit=left, multipliers=multipliers)
         start = _time.perf_counter()
         solver = problem.solver(solver_name, opts) if callback is None else ca.nlpsol(
@@ -209,7 +216,7 @@ class StageRunner:
         sol = solver(**args)
         elapsed = _time.perf_counter() - start
         raw = solver.stats()
-        status, message = status_of(raw, self.options.max_iterations)
+        status, message = status_of(raw, options.max_iterations)
         w = np.array(sol["x"]).ravel()
         if status == "success" and _violation(problem, w, self.params, lbx, ubx, lbg, ubg) > 1e-5:
             status, message = "solver_error", message + " (but constraints violated)"

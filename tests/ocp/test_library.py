@@ -155,3 +155,21 @@ def test_a_failed_library_entry_is_retried_from_the_nearest_table_of_its_subject
     assert _nearest_solved(solved, "a", 1.3, 5.0) == "a-high"
     assert _nearest_solved(solved, "a", None, 5.0) is None  # no table: nothing to lean on
     assert _nearest_solved(solved, "c", 1.05, 5.0) is None
+
+
+def test_a_cold_full_stage_gets_a_budget_before_the_library_start(monkeypatch):
+    from dataclasses import replace
+
+    from liftsim.ocp import solve as solve_module
+    from liftsim.scenario import load_scenario
+
+    assert solve_module.cold_iteration_budget(16) == 300  # what converging stages need
+    assert solve_module.cold_iteration_budget(200) == 800
+    monkeypatch.setattr(solve_module, "cold_iteration_budget", lambda intervals: 3)
+    sc = load_scenario("paper_lift")
+    sol = solve_module.solve(sc.subject, sc.task, replace(sc.options, intervals=12))
+    stages = {s.name: s for s in sol.stages}
+    assert stages["smooth"].status == "success" and stages["smooth"].iterations > 3
+    assert stages["full"].status == "iteration_limit" and stages["full"].iterations <= 4
+    assert sol.success and "warm" in stages and "full-ipopt" not in stages
+    assert sol.extra["warm_start"]["after"] == "cold start failed"
