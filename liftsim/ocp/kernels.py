@@ -9,14 +9,8 @@ compiling again. Where no compiler exists, or compiling fails, the function is
 returned unchanged and CasADi's virtual machine evaluates it (one warning per
 process, never an exception).
 
-Environment:
-    ``LIFTSIM_CACHE_DIR``: the cache folder (default
-    ``$XDG_CACHE_HOME/liftsim/kernels``, else ``~/.cache/liftsim/kernels``).
-    ``LIFTSIM_NO_COMPILE=1``: never compile; every function is returned as is.
-    ``LIFTSIM_CFLAGS``: the optimisation flags (default ``-O1``). ``-O0`` builds
-    about 7x faster and evaluates about 3x slower: the test suite's choice, where
-    many problem shapes are each solved a few times.
-    ``CC``: the C compiler (default: the first of cc, gcc, clang on the PATH).
+The environment that chooses the folder, the compiler and its flags is
+described in :mod:`liftsim.ocp.toolchain`.
 
 Concurrency: a library is written to a temporary file in the cache folder and
 moved into place with ``os.replace`` (atomic), so a reader sees either no
@@ -61,11 +55,9 @@ strength limits; figures in its docstring):
 from __future__ import annotations
 
 import contextlib
-import functools
 import hashlib
 import logging
 import os
-import shlex
 import shutil
 import subprocess
 import sys
@@ -78,16 +70,27 @@ from pathlib import Path
 import casadi as ca
 
 from liftsim.errors import InputError
+from liftsim.ocp.toolchain import (
+    ENV_CACHE_DIR,
+    ENV_CFLAGS,
+    ENV_NO_COMPILE,
+    OPTIMISATION,
+    Compiler,
+    cache_directory,
+    compilation_disabled,
+    compile_flags,
+    find_compiler,
+)
+
+#: The toolchain's names stay reachable here, where the kernels' callers look for them.
+__all__ = [
+    "COMPILE_TIMEOUT", "ENV_CACHE_DIR", "ENV_CFLAGS", "ENV_NO_COMPILE", "OPTIMISATION",
+    "Compiler", "Library", "build_count", "cache_directory", "cache_key", "compilation_disabled",
+    "compile_flags", "compiled", "find_compiler", "is_compiled", "kernel_functions", "library",
+]
 
 log = logging.getLogger(__name__)
 
-ENV_CACHE_DIR = "LIFTSIM_CACHE_DIR"
-ENV_NO_COMPILE = "LIFTSIM_NO_COMPILE"
-ENV_CFLAGS = "LIFTSIM_CFLAGS"
-#: -O1: as fast as -O2 and -O3 on the RNEA kernels (within noise) and 30 % quicker to build.
-OPTIMISATION: tuple[str, ...] = ("-O1",)
-#: What every shared library needs.
-_LINK = ("-fPIC", "-shared")
 #: A build that takes longer is abandoned (and the function evaluated by the VM) [s].
 COMPILE_TIMEOUT = 900.0
 #: Part of every key: bump it when the set of generated functions changes.
@@ -97,57 +100,6 @@ _SUFFIX = ".dll" if sys.platform == "win32" else ".so"
 _loaded: dict[str, ca.Function] = {}
 _warned: set[str] = set()
 _builds = 0
-
-
-@dataclass(frozen=True)
-class Compiler:
-    """A C compiler found on this machine.
-
-    Args:
-        command: the command's words, e.g. ``("/usr/bin/cc",)``
-        identity: what the cache key records of it (path, arguments, version line)
-    """
-
-    command: tuple[str, ...]
-    identity: str
-
-
-def cache_directory() -> Path:
-    """The folder compiled kernels live in (``LIFTSIM_CACHE_DIR`` or the user cache)."""
-    override = os.environ.get(ENV_CACHE_DIR, "").strip()
-    if override:
-        return Path(override).expanduser()
-    base = os.environ.get("XDG_CACHE_HOME", "").strip() or str(Path.home() / ".cache")
-    return Path(base).expanduser() / "liftsim" / "kernels"
-
-
-def compilation_disabled() -> bool:
-    """True when ``LIFTSIM_NO_COMPILE`` asks for CasADi's virtual machine only."""
-    return os.environ.get(ENV_NO_COMPILE, "").strip().lower() not in ("", "0", "false", "no")
-
-
-def find_compiler() -> Compiler | None:
-    """The compiler ``CC`` names, else the first of cc, gcc, clang that runs; None if none."""
-    return _find_compiler(os.environ.get("CC", ""), os.environ.get("PATH", os.defpath))
-
-
-@functools.lru_cache(maxsize=8)
-def _find_compiler(cc: str, path: str) -> Compiler | None:
-    # An explicit CC that does not run is not replaced by another compiler:
-    # the user asked for that one.
-    candidates = [shlex.split(cc)] if cc.strip() else [["cc"], ["gcc"], ["clang"]]
-    for words in candidates:
-        exe = shutil.which(words[0], path=path)
-        if exe is None:
-            continue
-        try:
-            out = subprocess.run([exe, *words[1:], "--version"], capture_output=True,
-                                 text=True, timeout=60, check=True).stdout
-        except (OSError, subprocess.SubprocessError):
-            continue
-        version = out.splitlines()[0] if out else "unknown version"
-        return Compiler((exe, *words[1:]), " ".join([exe, *words[1:], version]))
-    return None
 
 
 def kernel_functions(function: ca.Function, derivatives: bool = True) -> list[ca.Function]:
@@ -165,12 +117,6 @@ def kernel_functions(function: ca.Function, derivatives: bool = True) -> list[ca
         return [function]
     adjoint = function.reverse(1)
     return [function, function.forward(1), adjoint, adjoint.forward(1)]
-
-
-def compile_flags() -> tuple[str, ...]:
-    """The compiler flags: ``LIFTSIM_CFLAGS`` (else :data:`OPTIMISATION`), then -fPIC -shared."""
-    chosen = tuple(shlex.split(os.environ.get(ENV_CFLAGS, "")))
-    return (chosen or OPTIMISATION) + _LINK
 
 
 def cache_key(functions: Sequence[ca.Function], derivatives: bool, compiler: Compiler,
