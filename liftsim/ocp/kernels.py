@@ -177,7 +177,7 @@ def compiled(function: ca.Function, *, derivatives: bool = True,
         if any(lib.path.parent != folder for lib in link):
             raise InputError("link", [str(lib.path) for lib in link], f"libraries in {folder}")
         path = folder / f"{function.name()}_{key}{_SUFFIX}"
-        kernel = _load_or_build(function.name(), path, compiler, [lib.path for lib in link],
+        kernel = _load_or_build([function.name()], path, compiler, [lib.path for lib in link],
                                 lambda: kernel_functions(function, derivatives) + list(companions))
         kernel = kernel[function.name()]
     except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
@@ -272,11 +272,10 @@ def build_count() -> int:
     return _builds
 
 
-def _load_or_build(names: str | Sequence[str], path: Path, compiler: Compiler,
+def _load_or_build(names: Sequence[str], path: Path, compiler: Compiler,
                    link: Sequence[Path], members: Callable[[], Sequence[ca.Function]]
                    ) -> dict[str, ca.Function]:
     """Externals of ``names`` from the library at ``path``, built from ``members()`` if absent."""
-    names = [names] if isinstance(names, str) else list(names)
     stale = False
     if path.exists():
         try:

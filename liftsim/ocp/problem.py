@@ -263,9 +263,8 @@ class StageProblem:
         self.library = kernels.library("kernels", self.kernel_names, lambda: [
             f for key in ("stage", "last") for f in self._sx_functions()[key].values()],
             fingerprint=self.key)
-        funcs = self._sx_functions() if self.library is None else {
-            key: {part: self.library.functions[self._names[key] + suffix]
-                  for part, suffix in KERNEL_PARTS} for key in ("stage", "last")}
+        funcs = (self._sx_functions() if self.library is None
+                 else self._grouped(self.library.functions))
         self.kernel = {}
         for key, d in self._stages.items():
             self.kernel[key] = {**funcs[key],
@@ -282,26 +281,34 @@ class StageProblem:
         self.groups = tuple(k["groups"])
         self.last_groups = tuple(last["groups"])
 
+    def _parts(self) -> list[tuple[str, str, str]]:
+        """(stage or last, part, function name) of every stage function, in library order."""
+        return [(key, part, self._names[key] + suffix) for key in ("stage", "last")
+                for part, suffix in KERNEL_PARTS]
+
     @property
     def kernel_names(self) -> tuple[str, ...]:
         """The stage functions' names, stage then last node, in :data:`KERNEL_PARTS` order."""
-        return tuple(self._names[key] + suffix for key in ("stage", "last")
-                     for _, suffix in KERNEL_PARTS)
+        return tuple(name for *_, name in self._parts())
+
+    def _grouped(self, by_name: dict[str, ca.Function]) -> dict[str, dict[str, ca.Function]]:
+        """Functions by name (a library's, the store's) as ``{stage or last: {part: f}}``."""
+        out: dict[str, dict[str, ca.Function]] = {"stage": {}, "last": {}}
+        for key, part, name in self._parts():
+            out[key][part] = by_name[name]
+        return out
 
     def _sx_functions(self) -> dict[str, dict[str, ca.Function]]:
         """The stage kernels as SX functions: stored, else built (and stored)."""
         if self._sx is None:
-            parts = [(key, part, self._names[key] + suffix) for key in ("stage", "last")
-                     for part, suffix in KERNEL_PARTS]
             stored = kernel_store.load(self.key, self.kernel_names)
             if stored is None:
                 self._sx = {key: self._functions(self._names[key], self._stages[key])
                             for key in ("stage", "last")}
                 kernel_store.save(self.key, {name: self._sx[key][part]
-                                             for key, part, name in parts})
+                                             for key, part, name in self._parts()})
             else:
-                self._sx = {key: {part: stored[name] for k, part, name in parts if k == key}
-                            for key in ("stage", "last")}
+                self._sx = self._grouped(stored)
         return self._sx
 
     @staticmethod
