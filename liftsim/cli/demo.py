@@ -19,6 +19,7 @@ from typing import Any
 from liftsim.analysis.compare import comparison, format_table
 from liftsim.cli._common import check_output_folder, int_in
 from liftsim.cli._exit import EXIT_OK, EXIT_SOLVER
+from liftsim.ocp.iterations import is_iteration
 from liftsim.ocp.solve import solve
 from liftsim.plots.sticks import save_all
 from liftsim.report import write_report
@@ -60,7 +61,7 @@ def run_demo(out: str | Path = "liftsim-demo", intervals: int | None = None,
         intervals: override the scenarios' number of intervals (smaller is faster)
         html: also write the meshcat playback (``playback.html``)
         say: where status lines go (None: silent)
-        progress: pass the solver's per-stage lines to ``say``
+        progress: pass the solver's per-stage lines (not its iterations) to ``say``
 
     Returns:
         The :class:`DemoResult`.
@@ -77,7 +78,7 @@ def run_demo(out: str | Path = "liftsim-demo", intervals: int | None = None,
         say(f"[{k}/{len(CASES)}] solving {name} ({label}, {options.intervals} intervals){hint}")
         t0 = time.perf_counter()
         sol = solve(scenario.subject, scenario.task, options,
-                    progress=(lambda line: say("      " + line)) if progress else None)
+                    progress=_stage_lines(say) if progress else None)
         sol.extra["name"] = label
         sol.extra["created_at"] = now_iso()
         say(f"      {sol.summary()} ({time.perf_counter() - t0:.1f} s in all)")
@@ -101,6 +102,13 @@ def run_demo(out: str | Path = "liftsim-demo", intervals: int | None = None,
     for path in files:
         say(f"  {path}")
     return DemoResult(solutions, labels, files)
+
+
+def _stage_lines(say: Callable[[str], None]) -> Callable[[str], None]:
+    def report(line: str) -> None:
+        if not is_iteration(line):
+            say("      " + line)
+    return report
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:

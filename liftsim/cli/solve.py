@@ -10,6 +10,7 @@ from typing import Any
 from liftsim.cli._common import check_output_folder, int_in
 from liftsim.cli._exit import EXIT_OK, EXIT_SOLVER
 from liftsim.errors import InputError
+from liftsim.ocp.iterations import is_iteration
 from liftsim.ocp.solve import LIBRARY, solve
 from liftsim.scenario import load_scenario
 from liftsim.solution import now_iso
@@ -60,7 +61,7 @@ class _live_progress:  # noqa: N801 - used like a function
         self.open = False
 
     def __call__(self, line: str) -> None:
-        iteration = ": iteration " in line
+        iteration = is_iteration(line)
         if iteration and not self.live:
             return  # a log file gets the per-stage lines only
         if iteration:
@@ -90,7 +91,8 @@ def register(sub: Any) -> None:
     p.add_argument("--max-iterations", type=int_in(1, 100000, "options.max_iterations"),
                    default=None, help="override options.max_iterations (per stage)")
     p.add_argument("--time-limit", type=float, default=None,
-                   help="wall-time limit of the solve [s]")
+                   help="wall-time limit of the solve [s]: IPOPT stops within an iteration, "
+                   "fatrop after its stage")
     p.add_argument("--warm-start", choices=("none", "library"), default="none",
                    help="start from the nearest solved lift of the built-in library "
                         "(fewer iterations; the default is a cold start)")

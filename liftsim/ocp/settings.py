@@ -73,7 +73,7 @@ def iterations(stats: dict) -> int:
 
 def solver_options(options: Options, solver: str, warm: bool = False,
                    callback: Any = None, time_limit: float | None = None,
-                   multipliers: bool = False) -> dict:
+                   multipliers: bool = False, log_iterations: bool = False) -> dict:
     """The CasADi/solver option dictionary of one stage.
 
     Args:
@@ -82,7 +82,10 @@ def solver_options(options: Options, solver: str, warm: bool = False,
         warm: the stage starts from a near-optimal guess
         multipliers: the guess comes with multipliers (IPOPT uses them)
         callback: a ``casadi.Callback`` called every iteration, or None
-        time_limit: wall time left for this stage [s], or None
+        time_limit: wall time left for this stage [s], or None (IPOPT only:
+            fatrop takes none)
+        log_iterations: fatrop prints its iteration table, for
+            :class:`~liftsim.ocp.iterations.FatropReport`
     """
     opts: dict[str, Any] = {"print_time": False, "calc_lam_p": False}
     if callback is not None:
@@ -110,7 +113,8 @@ def solver_options(options: Options, solver: str, warm: bool = False,
         return opts
     if solver == "fatrop":
         opts.update({
-            "fatrop.print_level": 5 if options.verbose else 0,
+            # 5 is the only level that prints the iteration table
+            "fatrop.print_level": 5 if options.verbose or log_iterations else 0,
             "fatrop.max_iter": options.max_iterations,
             "fatrop.tol": FATROP_TOLERANCE_FACTOR * options.tolerance,
             "fatrop.acceptable_iter": 5,

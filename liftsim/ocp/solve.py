@@ -211,7 +211,9 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
         subject: who lifts
         task: what is lifted, where to, how fast
         options: discretisation, constraints and solver settings
-        progress: called with one line per stage and, with IPOPT, per iteration
+        progress: called with one line per stage and one per iteration (both
+            solvers; ``options.time_limit`` stops IPOPT within an iteration,
+            fatrop, which takes no limit, after its stage)
         initial_guess: a solution of a neighbouring task, or ``"library"`` for
             the nearest lift of the built-in library (:mod:`liftsim.ocp.library`);
             when given, the problem starts from its motion (resampled to this

@@ -9,13 +9,13 @@ the answer itself, and records a :class:`~liftsim.solution.StageStats`.
 from __future__ import annotations
 
 import time as _time
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
 from liftsim.body.dynamics import Dynamics
+from liftsim.ocp.iterations import FatropReport, IpoptReport, Progress
 from liftsim.ocp.problem import StageProblem, problem_for
 from liftsim.ocp.rules import Structure
 from liftsim.ocp.settings import iterations, solver_options, status_of
@@ -23,8 +23,6 @@ from liftsim.options import Options
 from liftsim.solution import StageStats
 from liftsim.subject import Subject
 from liftsim.task import Task
-
-Progress = Callable[[str], None]
 
 
 @dataclass(frozen=True)
@@ -73,48 +71,6 @@ class Stage:
     def ipopt_may_help(self) -> bool:
         """Whether the stage failed with fatrop and IPOPT has not tried it yet."""
         return not self.success and self.solver == "fatrop" and self.start is not None
-
-
-class _IterationReport(ca.Callback):
-    """Per-iteration progress (IPOPT calls it; fatrop does not) and the time limit."""
-
-    def __init__(self, stage: str, nx: int, ng: int, progress: Progress | None,
-                 deadline: float | None) -> None:
-        ca.Callback.__init__(self)
-        self.stage, self.nx, self.ng = stage, nx, ng
-        self.progress, self.deadline = progress, deadline
-        self.iteration = 0
-        self.construct("report_" + "".join(c if c.isalnum() else "_" for c in stage), {})
-
-    def get_n_in(self) -> int:
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self) -> int:
-        return 1
-
-    def get_name_in(self, i: int) -> str:
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i: int) -> str:
-        return "stop"
-
-    def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        name = ca.nlpsol_out(i)
-        if name == "f":
-            return ca.Sparsity.scalar()
-        if name in ("x", "lam_x"):
-            return ca.Sparsity.dense(self.nx)
-        if name in ("g", "lam_g"):
-            return ca.Sparsity.dense(self.ng)
-        return ca.Sparsity(0, 0)
-
-    def eval(self, arg: list) -> list:
-        self.iteration += 1
-        if self.progress is not None:
-            self.progress(f"{self.stage}: iteration {self.iteration}, objective "
-                          f"{float(arg[1]):.6f}")
-        late = self.deadline is not None and _time.perf_counter() > self.deadline
-        return [1 if late else 0]
 
 
 class StageRunner:
@@ -198,11 +154,11 @@ class StageRunner:
                                                       1e-3)
         callback = None
         if solver_name == "ipopt" and (self.progress is not None or left is not None):
-            callback = _IterationReport(name, problem.nw, problem.ng, self.progress,
-                                        self.deadline)
+            callback = IpoptReport(name, problem.nw, problem.ng, self.progress, self.deadline)
         multipliers = isinstance(warm, tuple) and solver_name == "ipopt"
         opts = solver_options(options, solver_name, warm=warm is not False,
-                              callback=callback, time_limit=left, multipliers=multipliers)
+                              callback=callback, time_limit=left, multipliers=multipliers,
+                              log_iterations=self.progress is not None)
         start = _time.perf_counter()
         solver = problem.solver(solver_name, opts) if callback is None else ca.nlpsol(
             "lift", solver_name, problem.oracle(solver_name), opts)
@@ -213,7 +169,11 @@ class StageRunner:
         if multipliers:
             args["lam_g0"], args["lam_x0"] = warm
         start = _time.perf_counter()
-        sol = solver(**args)
+        if solver_name == "fatrop" and self.progress is not None:
+            with FatropReport(name, self.progress, echo=options.verbose):
+                sol = solver(**args)
+        else:
+            sol = solver(**args)
         elapsed = _time.perf_counter() - start
         raw = solver.stats()
         status, message = status_of(raw, options.max_iterations)

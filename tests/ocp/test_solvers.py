@@ -107,8 +107,22 @@ def test_iteration_limit_and_time_limit_are_obeyed():
     lines: list[str] = []
     sol = solve(sc.subject, sc.task, options, progress=lines.append)
     assert not sol.success and sol.status == "iteration_limit"
-    assert any("iteration 1," in line for line in lines)  # IPOPT reports every iteration
+    assert any(": iteration 0," in line for line in lines)  # IPOPT reports every iteration
     assert len(sol.stages) == 1  # stopped in the first stage, nothing after it
+
+
+def test_fatrop_reports_every_iteration_and_prints_nothing(cold, capsys):
+    sc, options = _options("fatrop")
+    lines: list[str] = []
+    warm = solve(sc.subject, sc.task, options, initial_guess=cold, progress=lines.append)
+    rows = [line for line in lines if ": iteration " in line]
+    assert warm.success and rows
+    # one row per iteration, from 0 (the start) to fatrop's last
+    assert [int(r.split("iteration ")[1].split(",")[0].split()[0]) for r in rows] == list(
+        range(warm.iterations + 1))
+    assert float(rows[-1].rsplit(" ", 1)[1]) == pytest.approx(warm.stages[-1].objective,
+                                                                rel=1e-5)
+    assert capsys.readouterr().out == ""  # fatrop's table went to the progress lines only
 
 
 def test_fatrop_iterations_count_its_restoration_phase():
