@@ -2,12 +2,13 @@
 
 The URDF is rendered with xacrodoc, without ROS: ``package://example-robot-data``
 mesh paths resolve to the share folder the ``example-robot-data`` wheel installs.
+A rendered URDF is kept in the cache folder (:mod:`liftsim.body.rendered`), so
+a new process does not render it again.
 """
 
 from __future__ import annotations
 
 import functools
-import importlib.metadata
 import importlib.resources
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from liftsim._validation import check_range
+from liftsim.body.rendered import cached_render
 from liftsim.errors import InputError, ModelError
 
 #: Joint names, root to tip; the order of every q, v, a and moment vector.
@@ -62,6 +64,8 @@ def xacro_path() -> Path:
 
 def example_robot_data_share() -> Path:
     """Return the share folder of the ``example-robot-data`` wheel (holds ``robots/``)."""
+    import importlib.metadata  # 60 ms, needed only when a URDF is rendered
+
     try:
         dist = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError as exc:
@@ -74,7 +78,7 @@ def example_robot_data_share() -> Path:
 
 @functools.lru_cache(maxsize=64)
 def render_urdf(height: float, mass: float, visual: str = "mesh") -> str:
-    """Render the xacro for one subject; cached by its arguments.
+    """Render the xacro for one subject; cached by its arguments, here and on disk.
 
     Args:
         height: body height [m]
@@ -87,17 +91,18 @@ def render_urdf(height: float, mass: float, visual: str = "mesh") -> str:
     height = check_range("subject.height", height, *HEIGHT_RANGE, "m")
     mass = check_range("subject.mass", mass, *MASS_RANGE, "kg")
     if visual not in VISUALS:
-
         raise InputError("visual", visual, f"one of {VISUALS}")
-    from xacrodoc import XacroDoc, packages
+    arguments = {"height": repr(height), "mass": repr(mass), "visual": visual}
+    return cached_render(xacro_path(), arguments, lambda: _render(arguments))
 
-    if visual == "mesh":
-        packages.update_package_cache({"example-robot-data": str(example_robot_data_share())})
-    doc = XacroDoc.from_file(
-        str(xacro_path()),
-        subargs={"height": repr(height), "mass": repr(mass), "visual": visual},
-        walk_up=False,
-    )
+
+def _render(arguments: dict[str, str]) -> str:
+    import xacrodoc
+
+    if arguments["visual"] == "mesh":
+        xacrodoc.packages.update_package_cache(
+            {"example-robot-data": str(example_robot_data_share())})
+    doc = xacrodoc.XacroDoc.from_file(str(xacro_path()), subargs=arguments, walk_up=False)
     return doc.to_urdf_string()
 
 

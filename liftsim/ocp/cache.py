@@ -1,13 +1,14 @@
 """The kernel cache folder: what it holds, and clearing it.
 
-Three kinds of file live in :func:`liftsim.ocp.kernels.cache_directory`:
+Four kinds of file live in :func:`liftsim.ocp.kernels.cache_directory`:
 
 * ``kernels_<key>.so``: one problem shape's compiled stage kernels (any N, either
   solver), the costly build;
 * ``lift_<key>.so`` (and other ``<name>_<key>.so``): an NLP oracle of one N and
   solver, linked against its shape's kernels, or another compiled function;
 * ``problem_<key>.casadi.gz``: a shape's stage functions as serialized SX
-  (:mod:`liftsim.ocp.kernel_store`), read only when its kernels must be built again.
+  (:mod:`liftsim.ocp.kernel_store`), read only when its kernels must be built again;
+* ``urdf_<key>.urdf``: a subject's rendered URDF (:mod:`liftsim.body.rendered`).
 
 Nothing prunes the folder by itself; every file is rebuilt on demand, so
 clearing it costs only the next builds. A process that has a library loaded
@@ -25,7 +26,7 @@ from liftsim.ocp import kernels
 
 #: File kinds by how their names start and end, in report order.
 KINDS = (("kernel libraries", "kernels_", ".so"), ("stored problems", "problem_", ".casadi.gz"),
-         ("other libraries", "", ".so"))
+         ("rendered models", "urdf_", ".urdf"), ("other libraries", "", ".so"))
 
 
 @dataclass(frozen=True)
@@ -91,6 +92,8 @@ def clear(folder: Path | None = None) -> CacheContents:
             with contextlib.suppress(OSError):
                 if path.name.startswith(".build-") and path.is_dir():
                     shutil.rmtree(path, ignore_errors=True)
+                elif path.name.startswith(".urdf-") and path.suffix == ".tmp":
+                    path.unlink()  # a render written aside by a process that died
                 elif _kind(path.name) is not None or path.suffix == ".lock":
                     path.unlink()
     return before

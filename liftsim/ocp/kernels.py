@@ -69,14 +69,13 @@ from pathlib import Path
 
 import casadi as ca
 
+from liftsim.cache_folder import ENV_CACHE_DIR, cache_directory
 from liftsim.errors import InputError
 from liftsim.ocp.toolchain import (
-    ENV_CACHE_DIR,
     ENV_CFLAGS,
     ENV_NO_COMPILE,
     OPTIMISATION,
     Compiler,
-    cache_directory,
     compilation_disabled,
     compile_flags,
     find_compiler,

@@ -1,8 +1,6 @@
 """The C toolchain the kernels are compiled with, and the environment that chooses it.
 
-Environment:
-    ``LIFTSIM_CACHE_DIR``: the cache folder (default
-    ``$XDG_CACHE_HOME/liftsim/kernels``, else ``~/.cache/liftsim/kernels``).
+Environment (the cache folder, ``LIFTSIM_CACHE_DIR``, is :mod:`liftsim.cache_folder`'s):
     ``LIFTSIM_NO_COMPILE=1``: never compile; every function is returned as is.
     ``LIFTSIM_CFLAGS``: the optimisation flags (default ``-O1``). ``-O0`` builds
     about 5x faster and evaluates about 2x slower: the test suite's choice, where
@@ -22,9 +20,7 @@ import shlex
 import shutil
 import subprocess
 from dataclasses import dataclass
-from pathlib import Path
 
-ENV_CACHE_DIR = "LIFTSIM_CACHE_DIR"
 ENV_NO_COMPILE = "LIFTSIM_NO_COMPILE"
 ENV_CFLAGS = "LIFTSIM_CFLAGS"
 #: -O1: as fast as -O2 and -O3 on the RNEA kernels (within noise) and 30 % quicker to build.
@@ -44,15 +40,6 @@ class Compiler:
 
     command: tuple[str, ...]
     identity: str
-
-
-def cache_directory() -> Path:
-    """The folder compiled kernels live in (``LIFTSIM_CACHE_DIR`` or the user cache)."""
-    override = os.environ.get(ENV_CACHE_DIR, "").strip()
-    if override:
-        return Path(override).expanduser()
-    base = os.environ.get("XDG_CACHE_HOME", "").strip() or str(Path.home() / ".cache")
-    return Path(base).expanduser() / "liftsim" / "kernels"
 
 
 def compilation_disabled() -> bool:
