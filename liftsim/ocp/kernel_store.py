@@ -47,7 +47,8 @@ log = logging.getLogger(__name__)
 _ROOT = Path(__file__).resolve().parent.parent
 #: The modules whose code shapes the stage kernels (paths under ``liftsim/``).
 SOURCES: tuple[str, ...] = (
-    "ocp/problem.py", "ocp/rules.py", "ocp/motion.py", "body/dynamics.py", "body/numbers.py",
+    "ocp/problem.py", "ocp/stage_expressions.py", "ocp/nlp_graph.py", "ocp/parameters.py",
+    "ocp/rules.py", "ocp/motion.py", "body/dynamics.py", "body/numbers.py",
     "body/spatial.py", "body/strength.py", "body/outline.py", "body/model.py", "options.py",
 )
 _FORMAT = "liftsim-problem-1"

@@ -26,6 +26,10 @@ evaluates the SX kernels where no compiler exists). The problem is parametric
 in the task (interval length, load, box, table, strengths) and in the body's
 numbers (segment lengths, masses, inertias: :mod:`liftsim.body.numbers`), so
 one built solver serves every task and every subject of the same shape.
+
+:mod:`liftsim.ocp.stage_expressions` writes one stage out,
+:mod:`liftsim.ocp.nlp_graph` maps the stages into the NLP, and
+:mod:`liftsim.ocp.parameters` lays out the parameter vector.
 """
 
 from __future__ import annotations
@@ -33,88 +37,23 @@ from __future__ import annotations
 import functools
 import hashlib
 import time as _time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from liftsim.body.dynamics import Dynamics
-from liftsim.body.model import GRAVITY
 from liftsim.body.strength import strength_expressions
 from liftsim.ocp import kernel_store, kernels
 from liftsim.ocp.motion import advance
-from liftsim.ocp.oracle import NlpDerivatives, nlp_oracle, place_blocks
-from liftsim.ocp.rules import INF, RULES, Group, Stage, Structure, Variable
+from liftsim.ocp.nlp_graph import Layout, nlp_graph
+from liftsim.ocp.oracle import nlp_oracle
+from liftsim.ocp.parameters import TASK_PARAMS, unpack_params
+from liftsim.ocp.rules import INF, Structure
+from liftsim.ocp.stage_expressions import NQ, StageExpressions
 
-#: Parameter vector layout (name, size) of the task; the body's numbers
-#: (``Dynamics.numbers.values``) follow as ``body``. ``step`` is the interval
-#: length, the lift time over N [s]: a parameter, so the stage kernels do not depend on N.
-PARAMS = (
-    ("step", 1), ("load", 1), ("box_width", 1), ("box_height", 1),
-    ("table_edge", 1), ("table_top", 1), ("table_underside", 1), ("tolerance", 1),
-    ("strength_flexion", 5), ("strength_extension", 5), ("cg_margin", 1), ("mgh", 1),
-    ("stability_margin", 1), ("cg_start_x", 1), ("cg_end_z", 1), ("height", 1),
-    ("head_axis", 1), ("jerk_weight", 1), ("jerk_change_weight", 1),
-)
-NQ = 5
-JERK_SCALE = 1000.0  # [rad/s^3], normalises the jerk terms
-MINIMAX_EFFORT_WEIGHT = 1e-3
-POINTS = ("grip", "ankle", "knee", "hip", "shoulder", "head")
 #: The functions of each stage kernel and their name suffixes (``stage_jac`` and so on).
 KERNEL_PARTS = (("value", ""), ("jac", "_jac"), ("hess", "_hess"), ("grad_p", "_grad_p"),
                 ("probes", "_probes"))
-
-
-#: Length of the task's part of the parameter vector.
-TASK_PARAMS = sum(size for _, size in PARAMS)
-
-
-def unpack_params(p: ca.SX | np.ndarray) -> dict:
-    """The parameter vector split by name, the body's numbers last as ``body``."""
-    out, offset = {}, 0
-    for name, size in PARAMS:
-        out[name] = p[offset:offset + size]
-        offset += size
-    out["body"] = p[offset:]
-    return out
-
-
-def parameter_vector(values: dict) -> np.ndarray:
-    """The parameter vector of values by name (:data:`PARAMS`, then ``body``)."""
-    return np.concatenate([np.atleast_1d(np.asarray(values[name], float))
-                           for name in (*(n for n, _ in PARAMS), "body")])
-
-
-@dataclass(frozen=True)
-class _Layout:
-    """Where each stage's blocks sit in the decision and constraint vectors."""
-
-    nx: int
-    nu: int
-    nu_last: int
-    nc: int
-    nc_last: int
-    n: int
-
-    @property
-    def nz(self) -> int:
-        return self.nx + self.nu
-
-    @property
-    def nw(self) -> int:
-        return self.n * self.nz + self.nx + self.nu_last
-
-    @property
-    def ng(self) -> int:
-        return self.n * (self.nx + self.nc) + self.nc_last
-
-    def z0(self, k: int) -> int:
-        """First decision index of stage k."""
-        return k * self.nz
-
-    def g0(self, k: int) -> int:
-        """First constraint index of stage k (its gap rows; the last node has none)."""
-        return k * (self.nx + self.nc)
 
 
 class StageProblem:
@@ -134,114 +73,10 @@ class StageProblem:
         self.n = structure.intervals
         self.m = structure.samples_between_nodes
         self.np = TASK_PARAMS + self.dynamics.numbers.size
+        self._expressions_of = StageExpressions(structure, self.dynamics, self.np)
         self._kernels()
         self._nlp()
         self.build_time = _time.perf_counter() - start
-
-    # -- one stage --------------------------------------------------------------------
-    def _kinetic(self, q: ca.SX, qd: ca.SX, qdd: ca.SX, par: dict) -> dict:
-        """Moments, strengths and the balance rows at one instant."""
-        dyn, body = self.dynamics, par["body"]
-        wrench = dyn.joint_wrenches(q, qd, qdd, par["load"], ca.DM.zeros(3), body)
-        tau = ca.vertcat(*[ca.dot(ca.DM(dyn.axes[i + 1]), wrench[3:6, i]) for i in range(NQ)])
-        s_f, s_e = strength_expressions(self.structure.strength_model, par["strength_flexion"],
-                                        par["strength_extension"], q, qd)
-        # Ground reaction on the feet (liftsim.analysis.balance): heel + margin <= CoP <=
-        # toe - margin, multiplied through by the vertical load, in units of m g H.
-        rot, pos = dyn.joint_placements(q, body)
-        f = ca.mtimes(rot[:, 0:3], wrench[0:3, 0])
-        n = ca.mtimes(rot[:, 0:3], wrench[3:6, 0])
-        mass, com_x, heel, toe = dyn.feet(body)
-        weight = mass * GRAVITY
-        f_z = f[2] + weight
-        n_y = n[1] + pos[2, 0] * f[0] - pos[0, 0] * f[2] - com_x * weight
-        margin = par["stability_margin"]
-        balance = ca.vertcat(-n_y - (heel + margin) * f_z,
-                             (toe - margin) * f_z + n_y) / par["mgh"]
-        return {"q": q, "qd": qd, "qdd": qdd, "tau": tau, "s_f": s_f, "s_e": s_e,
-                "balance": balance}
-
-    def _points(self, q: ca.SX, body: ca.SX) -> dict:
-        p = self.dynamics.positions(POINTS)(q, body)
-        return {name: (p[0, i], p[2, i]) for i, name in enumerate(POINTS)}
-
-    def _stage(self, terminal: bool) -> dict:
-        """Symbols, objective, transition and rows of one stage (or the last node)."""
-        st = self.structure
-        p = ca.SX.sym("p", self.np)
-        par = unpack_params(p)
-        h = par["step"]
-        base = ca.SX.sym("x", 3 * NQ)
-        q, qd, qdd = base[0:NQ], base[NQ:2 * NQ], base[2 * NQ:]
-        jerk = None if terminal else ca.SX.sym("jerk", NQ)
-        node = self._kinetic(q, qd, qdd, par)
-        mid, samples = None, [{"q": q, "points": self._points(q, par["body"])}]
-        if not terminal:
-            mid = self._kinetic(*advance(q, qd, qdd, jerk, h / 2), par)
-            for j in range(1, self.m + 1):
-                qs = advance(q, qd, qdd, jerk, h * j / (self.m + 1))[0]
-                samples.append({"q": qs, "points": self._points(qs, par["body"])})
-        cg = self.dynamics.com(q, par["load"], par["body"])[1][[0, 2]]
-        s = Stage(st, par, h, terminal, node, mid, samples, cg, jerk)
-        # The previous interval's jerk, carried as a state, so that its change is a
-        # stage term (the jerk-change weight of the criterion).
-        previous = s.declare(Variable("jerk_previous", NQ, kind="state", start=0.0))
-        if not terminal:
-            s.variables[-1].next = jerk
-        s.probes["_jerk_previous"] = previous
-        groups: list[Group] = []
-        for rule in RULES:
-            if rule.applies(st):
-                groups.extend(rule.groups(s))
-        objective = self._objective(s, terminal)
-        states = [v for v in s.variables if v.kind == "state"]
-
-        controls = [v for v in s.variables if v.kind in ("control", "terminal")]
-        x = ca.vertcat(base, *[v.symbol for v in states])
-        u = ca.vertcat(*([jerk] if jerk is not None else []), *[v.symbol for v in controls])
-        nxt = None
-        if not terminal:
-            nxt = ca.vertcat(*advance(q, qd, qdd, jerk, h), *[v.next for v in states])
-        rows = ca.vertcat(*[g.expr for g in groups]) if groups else ca.SX(0, 1)
-        weight = s.probes.pop("_weight")
-        return {"p": p, "x": x, "u": u, "weight": weight, "objective": objective, "next": nxt,
-                "rows": rows, "groups": groups, "states": states, "controls": controls,
-                "probes": s.probes}
-
-    def _objective(self, s: Stage, terminal: bool) -> ca.SX:
-        """The stage's share of the objective (the weight input scales the node term)."""
-        crit = self.structure.criterion
-        par = s.par
-        h = s.h
-
-        def integrand(k: dict) -> ca.SX:
-            tau = k["tau"]
-            if crit == "torque":
-                return ca.sumsqr(tau) / par["mgh"] ** 2
-            if crit == "power":
-                return ca.sumsqr(tau * k["qd"]) / par["mgh"] ** 2
-            return ca.sum1((ca.fmax(tau, 0) / k["s_f"]) ** 2 + (ca.fmin(tau, 0) / k["s_e"]) ** 2)
-
-        weight = ca.SX.sym("weight")
-        s.probes["_weight"] = weight  # handed to the stage as its own input
-        node_term = h / 6 * weight * integrand(s.node)
-        peak = s.probes.pop("_peak", None)
-        if crit == "minimax":  # the peak, plus a little effort so that the motion is unique
-            node_term = MINIMAX_EFFORT_WEIGHT * node_term
-        if terminal:
-            s.probes.pop("_jerk_previous")
-            if crit == "minimax":
-                return peak + node_term
-            return node_term if crit not in ("jerk",) else ca.SX(0)
-        mid_term = h / 6 * 4 * integrand(s.mid)
-        if crit == "minimax":
-            mid_term = MINIMAX_EFFORT_WEIGHT * mid_term
-        jerk_term = h * ca.sumsqr(s.jerk) / JERK_SCALE**2
-        change = h * ca.sumsqr(s.jerk - s.probes.pop("_jerk_previous")) / JERK_SCALE**2
-        if crit == "jerk":
-            return jerk_term
-        return (node_term + mid_term + par["jerk_weight"] * jerk_term
-                + par["jerk_change_weight"] * change)
 
     def _kernels(self) -> None:
         """The stage and last-node functions and their exact derivatives.
@@ -258,7 +93,8 @@ class StageProblem:
                                             self.structure.stage_shape)
         # The key in the names keeps the C symbols of two shapes apart in one process.
         self._names = {key: f"k{self.key[:12]}_{key}" for key in ("stage", "last")}
-        self._stages = {key: self._stage(key == "last") for key in ("stage", "last")}
+        self._stages = {key: self._expressions_of.stage(key == "last")
+                        for key in ("stage", "last")}
         self._sx: dict[str, dict[str, ca.Function]] | None = None
         self.library = kernels.library("kernels", self.kernel_names, lambda: [
             f for key in ("stage", "last") for f in self._sx_functions()[key].values()],
@@ -277,7 +113,7 @@ class StageProblem:
         k, last = self.kernel["stage"], self.kernel["last"]
         if k["nx"] != last["nx"]:
             raise AssertionError("stage and last node disagree on the state")
-        self.layout = _Layout(k["nx"], k["nu"], last["nu"], k["nc"], last["nc"], self.n)
+        self.layout = Layout(k["nx"], k["nu"], last["nu"], k["nc"], last["nc"], self.n)
         self.groups = tuple(k["groups"])
         self.last_groups = tuple(last["groups"])
 
@@ -303,7 +139,7 @@ class StageProblem:
         if self._sx is None:
             stored = kernel_store.load(self.key, self.kernel_names)
             if stored is None:
-                self._sx = {key: self._functions(self._names[key], self._stages[key])
+                self._sx = {key: StageExpressions.functions(self._names[key], self._stages[key])
                             for key in ("stage", "last")}
                 kernel_store.save(self.key, {name: self._sx[key][part]
                                              for key, part, name in self._parts()})
@@ -311,98 +147,16 @@ class StageProblem:
                 self._sx = self._grouped(stored)
         return self._sx
 
-    @staticmethod
-    def _functions(name: str, d: dict) -> dict[str, ca.Function]:
-        """The value, Jacobian, Lagrangian-Hessian and probe functions of one stage."""
-        terminal = d["next"] is None
-        z = ca.vertcat(d["x"], d["u"])
-        p, rows, obj, weight = d["p"], d["rows"], d["objective"], d["weight"]
-        outs = [obj] + ([d["next"]] if not terminal else []) + [rows]
-        names = ["objective"] + (["next"] if not terminal else []) + ["rows"]
-        value = ca.Function(name, [z, p, weight], outs, ["z", "p", "weight"], names,
-                            {"cse": True})
-        sigma = ca.SX.sym("sigma")
-        lam_rows = ca.SX.sym("lam_rows", rows.numel())
-        lag = sigma * obj + ca.dot(lam_rows, rows)
-        jac_outs = [ca.gradient(obj, z), ca.jacobian(rows, z)]
-        lam_in = [sigma, lam_rows]
-        if not terminal:
-            lam_next = ca.SX.sym("lam_next", d["next"].numel())
-            lag = lag + ca.dot(lam_next, d["next"])
-            jac_outs.insert(1, ca.jacobian(d["next"], z))
-            lam_in.insert(1, lam_next)
-        jac = ca.Function(name + "_jac", [z, p, weight], jac_outs, {"cse": True})
-        hess = ca.Function(name + "_hess", [z, p, weight, *lam_in],
-                           [ca.triu(ca.hessian(lag, z)[0])], {"cse": True})
-        grad_p = ca.Function(name + "_grad_p", [z, p, weight, *lam_in], [ca.gradient(lag, p)],
-                             {"cse": True})
-        probes = ca.Function(name + "_probes", [z, p],
-                             [ca.vertcat(*[ca.vec(v) for v in d["probes"].values()])]
-                             if d["probes"] else [ca.SX(0, 1)])
-        return {"value": value, "jac": jac, "hess": hess, "grad_p": grad_p, "probes": probes}
-
     # -- the NLP ----------------------------------------------------------------------
-    def _split(self, w: ca.MX) -> tuple[ca.MX, ca.MX, ca.MX]:
-        lay = self.layout
-        body = ca.reshape(w[: lay.n * lay.nz], lay.nz, lay.n)
-        last = w[lay.n * lay.nz:]
-        x_next = ca.horzcat(body[:lay.nx, 1:], last[:lay.nx])
-        return body, last, x_next
-
     def _nlp(self) -> None:
         lay, n = self.layout, self.n
-        self._expressions, self._derivatives = self._graph(self.kernel)
+        self._expressions, self._derivatives = nlp_graph(self.kernel, lay, self.np)
         w, p, g, f = (self._expressions[key] for key in ("x", "p", "g", "f"))
         self.nw, self.ng = lay.nw, lay.ng
         self.constraint_function = ca.Function("lift_g", [w, p], [g])
         self.objective_function = ca.Function("lift_f", [w, p], [f])
         self.equality = ([True] * lay.nx + [False] * lay.nc) * n + [False] * lay.nc_last
         self._solvers: dict = {}
-
-    def _graph(self, kernel: dict) -> tuple[dict, NlpDerivatives]:
-        """The NLP and its exact derivatives as MX over the mapped stage functions."""
-        lay, n = self.layout, self.n
-        k, kl = kernel["stage"], kernel["last"]
-        w, p = ca.MX.sym("w", lay.nw), ca.MX.sym("p", self.np)
-        body, last, x_next = self._split(w)
-        weights = ca.DM([[1.0] + [2.0] * (n - 1)])
-        pm = ca.repmat(p, 1, n)
-        obj, nxt, rows = k["value"].map(n)(body, pm, weights)
-        obj_last, rows_last = kl["value"](last, p, 1.0)
-        f = ca.sum2(obj) + obj_last
-        g = ca.vertcat(ca.vec(ca.vertcat(x_next - nxt, rows)), rows_last)
-        # Exact derivatives from the mapped stage kernels, placed block by block.
-        gf, jn, jr = k["jac"].map(n)(body, pm, weights)
-        gf_last, jr_last = kl["jac"](last, p, 1.0)
-        at_z = [(lay.z0(i), 0) for i in range(n)]
-        grad_f = (place_blocks(gf, k["jac"].sparsity_out(0), at_z, (lay.nw, 1))
-                  + place_blocks(gf_last, kl["jac"].sparsity_out(0), [(lay.z0(n), 0)],
-                                 (lay.nw, 1)))
-        ident = [(lay.g0(i) + r, lay.z0(i + 1) + r) for i in range(n) for r in range(lay.nx)]
-        identity = ca.DM(ca.Sparsity.triplet(lay.ng, lay.nw, [a for a, _ in ident],
-                                             [b for _, b in ident]), 1.0)
-        jac_g = (identity
-                 - place_blocks(jn, k["jac"].sparsity_out(1),
-                                [(lay.g0(i), lay.z0(i)) for i in range(n)], (lay.ng, lay.nw))
-                 + place_blocks(jr, k["jac"].sparsity_out(2),
-                                [(lay.g0(i) + lay.nx, lay.z0(i)) for i in range(n)],
-                                (lay.ng, lay.nw))
-                 + place_blocks(jr_last, kl["jac"].sparsity_out(1),
-                                [(lay.g0(n), lay.z0(n))], (lay.ng, lay.nw)))
-        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", lay.ng)
-        lam_body = ca.reshape(lam_g[: n * (lay.nx + lay.nc)], lay.nx + lay.nc, n)
-        # g = x_next - next: the gap multipliers enter the stage's Lagrangian negated.
-        lam_stage = [body, pm, weights, ca.repmat(lam_f, 1, n), -lam_body[:lay.nx, :],
-                     lam_body[lay.nx:, :]]
-        lam_last = [last, p, 1.0, lam_f, lam_g[n * (lay.nx + lay.nc):]]
-        hz, hz_last = k["hess"].map(n)(*lam_stage), kl["hess"](*lam_last)
-        grad_p = ca.sum2(k["grad_p"].map(n)(*lam_stage)) + kl["grad_p"](*lam_last)
-        hess = (place_blocks(hz, k["hess"].sparsity_out(0), [(lay.z0(i), lay.z0(i))
-                                                             for i in range(n)], (lay.nw, lay.nw))
-                + place_blocks(hz_last, kl["hess"].sparsity_out(0), [(lay.z0(n), lay.z0(n))],
-                               (lay.nw, lay.nw)))
-        return ({"x": w, "p": p, "f": f, "g": g},
-                NlpDerivatives(lam_f, lam_g, grad_f, jac_g, hess, grad_p))
 
     def fingerprint(self) -> str:
         """A hash of what the NLP depends on (code, body, shape): equal hashes, equal NLPs."""
@@ -424,7 +178,7 @@ class StageProblem:
         if link and not kernels.is_compiled(oracle):
             # No compiled placement over compiled kernels: the whole NLP from the SX
             # kernels instead, expanded, as without a compiler.
-            expressions, derivatives = self._graph(self._sx_functions())
+            expressions, derivatives = nlp_graph(self._sx_functions(), self.layout, self.np)
             oracle = nlp_oracle(expressions, derivatives, solver, name="lift")
         return oracle
 

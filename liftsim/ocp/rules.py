@@ -170,7 +170,7 @@ class Stage:
 
     Attributes:
         structure: the shape of the problem
-        par: task parameters by name (:data:`liftsim.ocp.problem.PARAMS`)
+        par: task parameters by name (:data:`liftsim.ocp.parameters.PARAMS`)
         h: interval length [s]
         terminal: whether this is the last node (no interval, no midpoint)
         node, mid: kinetic samples, dicts with ``q``, ``qd``, ``qdd``, ``tau``,

@@ -37,13 +37,13 @@ from liftsim.ocp import schedule as sched
 from liftsim.ocp.assemble import assemble
 from liftsim.ocp.motion import minimum_jerk
 from liftsim.ocp.motion import sample as sample_motion
+from liftsim.ocp.parameters import parameter_vector
 from liftsim.ocp.preflight import (
     check_body_clearance,
     check_static_strength,
     parameter_values,
     points_at_rest,
 )
-from liftsim.ocp.problem import parameter_vector
 from liftsim.ocp.rules import Structure
 from liftsim.ocp.sensitivity import sensitivity
 from liftsim.ocp.stages import Progress, Stage, StageRunner, WarmStart, violations

@@ -8,6 +8,7 @@ import pytest
 
 from liftsim.body.dynamics import dynamics_for
 from liftsim.body.model import load_model
+from liftsim.ocp.nlp_graph import nlp_graph
 from liftsim.ocp.problem import StageProblem
 from liftsim.ocp.rules import Structure
 from liftsim.options import Constraints
@@ -26,7 +27,7 @@ def problem(request):
 
 
 def _point(problem: StageProblem, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    from liftsim.ocp.problem import parameter_vector
+    from liftsim.ocp.parameters import parameter_vector
 
     w = rng.uniform(-0.5, 0.5, problem.nw)
     values = {"step": [0.5], "load": [8.0], "box_width": [0.3], "box_height": [0.3],
@@ -44,7 +45,7 @@ def test_derivatives_equal_algorithmic_differentiation(problem):
     """The assembled gradient, Jacobian and Hessian equal CasADi's AD of the NLP."""
     rng = np.random.default_rng(3)
     # AD needs the SX kernels; the problem's own derivatives call the compiled ones.
-    e, d = problem._graph(problem._sx_functions())
+    e, d = nlp_graph(problem._sx_functions(), problem.layout, problem.np)
     w, p = e["x"], e["p"]
     lam_f, lam_g = d.lam_f, d.lam_g
     lag = lam_f * e["f"] + ca.dot(lam_g, e["g"])
