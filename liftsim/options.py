@@ -147,6 +147,12 @@ class Options:
             that the motion is unique)
         continuation: solve without the layout constraints first (the box
             kept in front of the knees instead), then warm-start the full problem
+        coarse_intervals: a cold start on at least twice this many intervals
+            first solves the task on this many, then starts the full grid from
+            that motion and its order of contacts (the ``warm`` stages); 0: off.
+            On the paper's lifts (N = 50 and 100) 15 was 2-4x faster than the
+            cold stages on the full grid and landed at the same or a lower
+            optimum (``benchmarks/bench_ocp.py``)
         verbose: print the solver's iteration log
     """
 
@@ -164,13 +170,17 @@ class Options:
     jerk_change_weight: float = 0.0
     criterion: str = "effort"
     continuation: bool = True
+    coarse_intervals: int = 15
     verbose: bool = False
 
     def __post_init__(self) -> None:
         for name, low, high in (("intervals", 4, 1000), ("samples_between_nodes", 0, 20),
-                                ("max_iterations", 1, 100000)):
+                                ("max_iterations", 1, 100000), ("coarse_intervals", 0, 500)):
             object.__setattr__(self, name, check_int(f"options.{name}", getattr(self, name),
                                                      low, high))
+        if 0 < self.coarse_intervals < 4:
+            raise InputError("options.coarse_intervals", self.coarse_intervals,
+                             "0 (off) or an integer in [4, 500]")
         for name in ("continuation", "verbose"):
             check_bool(f"options.{name}", getattr(self, name))
         check_range("options.cg_margin", self.cg_margin, 0.0, 0.5, "m")

@@ -8,12 +8,17 @@ Stages of a solve (each reported in ``Solution.stages``):
   sample's enforced alternative binds and another holds (see
   :mod:`liftsim.ocp.schedule`), so the result is a local optimum of the rules
   themselves, not only of the schedule. If this fails, the cold stages run.
-* from defaults: ``smooth``, the box in front of the knee everywhere and no
-  table rule (mode form), from a minimum-jerk motion; then ``full``, the rules
-  as exact disjunctions (convex weights per sample) warm from ``smooth``. If
-  they fail, the ``warm`` stages run from the nearest lift of the built-in
-  library (:mod:`liftsim.ocp.library`), which ``initial_guess="library"`` asks
-  for first.
+* from defaults (the cold stages): ``smooth``, the box in front of the knee
+  everywhere and no table rule (mode form), from a minimum-jerk motion; then
+  ``full``, the rules as exact disjunctions (convex weights per sample) warm
+  from ``smooth``. If they fail, the ``warm`` stages run from the nearest lift
+  of the built-in library (:mod:`liftsim.ocp.library`), which
+  ``initial_guess="library"`` asks for first.
+* from defaults on a fine grid (``options.intervals`` at least twice
+  ``options.coarse_intervals``): the cold stages on the coarse grid first
+  (``coarse-smooth``, ``coarse-full``: a fifth of the cost per iteration at
+  N = 50), then the ``warm`` stages on the fine grid from that motion. If the
+  coarse solve or the warm stages fail, the cold stages run on the fine grid.
 
 Every stage runs with ``options.solver`` (fatrop by default); if fatrop does
 not converge the same stage is solved again by IPOPT (``<stage>-ipopt``)
@@ -24,6 +29,7 @@ any of this (:mod:`liftsim.ocp.preflight`).
 from __future__ import annotations
 
 import time as _time
+from dataclasses import replace
 
 import numpy as np
 
@@ -132,6 +138,26 @@ def _warm_stages(run: StageRunner, dynamics: Dynamics,
     return stage
 
 
+def _coarse_guess(subject: Subject, task: Task, options: Options,
+                  run: StageRunner) -> tuple[Solution | None, dict | None]:
+    """The task solved cold on ``options.coarse_intervals``, for the fine grid to start from.
+
+    Its stages join the fine solve's statistics (``coarse-`` in front of their
+    names), so iterations and times count all the work.
+    """
+    n = options.coarse_intervals
+    if n == 0 or options.intervals < 2 * n or run.out_of_time():
+        return None, None
+    left = None if run.deadline is None else max(run.deadline - _time.perf_counter(), 1e-3)
+    coarse_options = replace(options, intervals=n, coarse_intervals=0, time_limit=left)
+    progress = run.progress
+    coarse = solve(subject, task, coarse_options,
+                   progress=None if progress is None else (lambda line: progress("coarse " + line)))
+    run.adopt(coarse.stages, prefix="coarse-", build_time=coarse.build_time_s)
+    origin = {"from": "coarse grid", "intervals": n, "used": False}
+    return (coarse if coarse.success else None), origin
+
+
 def _library_guess(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarray,
                    q1: np.ndarray) -> tuple[library.LibraryLift | None, dict]:
     """The library lift nearest to the task, and what the solution records about it."""
@@ -218,9 +244,10 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
             the nearest lift of the built-in library (:mod:`liftsim.ocp.library`);
             when given, the problem starts from its motion (resampled to this
             task's grid and lift time) and the cold stages run only if that
-            fails. Without one, a cold start that fails is retried from the
-            library's nearest lift. The solution says where it started in
-            ``extra["warm_start"]``.
+            fails. Without one, a fine grid starts from the task solved on a
+            coarse one (``options.coarse_intervals``), and a cold start that
+            fails is retried from the library's nearest lift. The solution says
+            where it started in ``extra["warm_start"]``.
         cold_fallback: whether a failed start from ``initial_guess`` runs the
             cold stages (False: the failed warm result is returned, as a sweep's
             rescue wants when it tries several neighbours in turn)
@@ -253,15 +280,19 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
         guess, origin = _library_guess(subject, task, dynamics, q0, q1)
     elif initial_guess is not None:
         origin = {"from": "solution", "name": initial_guess.name}
+    else:
+        guess, origin = _coarse_guess(subject, task, options, run)
     if guess is not None:
         result = _warm_stages(run, dynamics, guess)
         origin["used"] = result.success
-    if (result is None or (not result.success and cold_fallback)) and not run.out_of_time():
+    caller_guess = initial_guess is not None
+    if (result is None or (not result.success and (cold_fallback or not caller_guess))
+            ) and not run.out_of_time():
         # Without a guess of the caller's, a full stage that fatrop fails tries the
         # library before IPOPT: on the lifts measured (10-15 kg onto a 1.0 m table,
         # N = 16 and 30) IPOPT from the cold start ended infeasible after 250-530
         # iterations every time, where the library start converged in 28-41.
-        library_next = origin is None
+        library_next = not caller_guess
         result = _cold_stages(run, dynamics, fallback=not library_next)
         if not result.success and library_next and not run.out_of_time():
             # A cold start can stall in the disjunctions (a table at chest height, say)

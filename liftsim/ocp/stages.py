@@ -107,6 +107,17 @@ class StageRunner:
         self.build_time += seconds
         self._unclaimed_build += seconds
 
+    def adopt(self, stages: list[StageStats], prefix: str, build_time: float) -> None:
+        """Count another solve's stages (a first pass on a coarse grid) as this solve's.
+
+        Args:
+            stages: that solve's stage statistics
+            prefix: put in front of their names
+            build_time: that solve's whole set-up [s]
+        """
+        self.stats.extend(replace(s, name=prefix + s.name) for s in stages)
+        self.build_time += build_time
+
     def out_of_time(self) -> bool:
         """Whether the solve's time limit has passed."""
         return self.deadline is not None and _time.perf_counter() > self.deadline
