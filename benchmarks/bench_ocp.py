@@ -15,7 +15,10 @@ Cases (scenarios/paper_lift*.toml):
   obstacles, no smoothing weights), so both solve the same mathematical problem;
 * ``defaults``: each formulation's own defaults (today: the thigh/trunk/shin
   disjunctions; new: balance, head/trunk/thigh/shin obstacles and the smoothing
-  weights), i.e. what ``liftsim solve`` does;
+  weights, and from session 6 a first solve on 15 intervals before the full
+  grid), i.e. what ``liftsim solve`` does; ``new 1 grid`` is the same without
+  the coarse first pass (``coarse_intervals = 0``), and a coarse first pass
+  that lands in a worse local optimum than it is flagged;
 * ``warm``: the new formulation started from the solution of a neighbouring
   task (load +10 %), against its cold solve of that task; a warm start that
   lands in a worse local optimum than the cold solve is flagged.
@@ -173,6 +176,8 @@ if spec.get("paper"):
     opts = replace(opts, **changes)
 if spec.get("solver"):
     opts = replace(opts, solver=spec["solver"])
+if spec.get("no_coarse"):
+    opts = replace(opts, coarse_intervals=0)
 task, subject = sc.task, sc.subject
 if spec.get("subject"):
     subject = replace(subject, height=spec["subject"][0], mass=spec["subject"][1])
@@ -286,6 +291,8 @@ def main() -> None:
                     rows.append(("new fatrop", run(ROOT, {**spec, "solver": "fatrop"})))
                     rows.append(("new ipopt", run(ROOT, {**spec, "solver": "ipopt"})))
                     if kind == "defaults":
+                        # the cold stages on the full grid, as before the coarse first pass
+                        rows.append(("new 1 grid", run(ROOT, {**spec, "no_coarse": True})))
                         rows.append(("new library", run(ROOT, {**spec, "library": True})))
                     for label, r in rows:
                         print(line(case, label, n, r), flush=True)
@@ -297,6 +304,14 @@ def main() -> None:
                               f"{cold['iterations']} iterations, criterion "
                               f"{lib['criterion'] / cold['criterion'] - 1:+.2%}{flag}",
                               flush=True)
+                    one = dict(rows).get("new 1 grid")
+                    if one and "error" not in one and "error" not in cold:
+                        flag = ("  COARSE FIRST LANDED IN A WORSE LOCAL OPTIMUM"
+                                if cold["criterion"] > one["criterion"] * (1 + 1e-4) else "")
+                        print(f"{'':<22s}coarse grid first vs one grid: {cold['iterations']} vs "
+                              f"{one['iterations']} iterations, {cold['solve']:.2f} vs "
+                              f"{one['solve']:.2f} s, criterion "
+                              f"{cold['criterion'] / one['criterion'] - 1:+.2%}{flag}", flush=True)
                     if kind == "defaults" and "error" not in cold:
                         print(budget(cold, dict(rows).get("new library")), flush=True)
                     ok = [r for _, r in rows if "error" not in r]
