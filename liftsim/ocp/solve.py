@@ -218,7 +218,9 @@ def _cold_stages(run: StageRunner, dynamics: Dynamics, fallback: bool = True) ->
     smooth = run.run("smooth", modes, modes.pack(q, qd, qdd, jerk, run.params),
                      sched.in_front_of_knee(modes) if cons.box_knee else {})
     if run.out_of_time():
-        return smooth
+        return smooth if not smooth.success else run.stop(
+            smooth, "time limit reached after the smooth stage: the table and knee rules "
+            "are not solved yet")
     full = run.problem(dynamics, _structure(o, t, s, "disjunction"))
     if not smooth.success:
         return run.run("full", full, full.pack(q, qd, qdd, jerk, run.params), None,
@@ -286,8 +288,9 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
         result = _warm_stages(run, dynamics, guess)
         origin["used"] = result.success
     caller_guess = initial_guess is not None
-    if (result is None or (not result.success and (cold_fallback or not caller_guess))
-            ) and not run.out_of_time():
+    # Some stage always runs, even past the time limit (its answer is reported as stopped).
+    if result is None or (not result.success and (cold_fallback or not caller_guess)
+                          and not run.out_of_time()):
         # Without a guess of the caller's, a full stage that fatrop fails tries the
         # library before IPOPT: on the lifts measured (10-15 kg onto a 1.0 m table,
         # N = 16 and 30) IPOPT from the cold start ended infeasible after 250-530

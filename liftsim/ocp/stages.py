@@ -118,6 +118,18 @@ class StageRunner:
         self.stats.extend(replace(s, name=prefix + s.name) for s in stages)
         self.build_time += build_time
 
+    def stop(self, after: Stage, reason: str) -> Stage:
+        """``after`` as the solve's result, marked as stopped by the time limit.
+
+        For a stage that leaves rules out (``smooth``): its answer is the best
+        motion there is, but not a solution of the task, so the solve must not
+        report success. A ``time-limit`` entry in the statistics says why.
+        """
+        stats = replace(after.stats, name="time-limit", status="iteration_limit",
+                        return_status=reason, iterations=0, solve_time_s=0.0, build_time_s=0.0)
+        self.stats.append(stats)
+        return replace(after, stats=stats)
+
     def out_of_time(self) -> bool:
         """Whether the solve's time limit has passed."""
         return self.deadline is not None and _time.perf_counter() > self.deadline

@@ -111,6 +111,16 @@ def test_iteration_limit_and_time_limit_are_obeyed():
     assert len(sol.stages) == 1  # stopped in the first stage, nothing after it
 
 
+def test_fatrop_stops_after_its_stage_at_the_time_limit():
+    # fatrop takes no wall-time limit: the smooth stage runs out, then the solve stops
+    # and must not call the smooth answer (no table rule) a solution.
+    sc, options = _options("fatrop", time_limit=0.01)
+    sol = solve(sc.subject, sc.task, options)
+    assert not sol.success and sol.status == "iteration_limit"
+    assert [s.name for s in sol.stages] == ["smooth", "time-limit"]
+    assert "time limit" in sol.message and sol.stages[0].status == "success"
+
+
 def test_fatrop_reports_every_iteration_and_prints_nothing(cold, capsys):
     sc, options = _options("fatrop")
     lines: list[str] = []
