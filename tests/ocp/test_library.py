@@ -103,7 +103,8 @@ def test_a_failed_cold_start_is_retried_from_the_library(monkeypatch):
 
     monkeypatch.setattr(solve_module, "_cold_stages", starved)
     sc = load_scenario("paper_lift")
-    sol = solve_module.solve(sc.subject, sc.task, sc.options)
+    # one grid: with the coarse first pass, the coarse solve itself is retried from the library
+    sol = solve_module.solve(sc.subject, sc.task, replace(sc.options, coarse_intervals=0))
     origin = sol.extra["warm_start"]
     assert origin["from"] == "library" and origin["after"] == "cold start failed"
     assert sol.success and origin["used"], sol.summary()

@@ -7,14 +7,18 @@ own bookkeeping. Solves are session fixtures in conftest.py, one per case.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import PAPER_TOML
 
 from liftsim.body.dynamics import dynamics_for
 from liftsim.body.model import load_model
 from liftsim.body.posture import end_postures
 from liftsim.ocp.motion import advance
+from liftsim.scenario import load_scenario
 
 TOL = 1e-6  # constraint tolerance at the enforced instants
 BETWEEN_TOL = 5e-3  # [m] box-table overlap and delta rule between the enforced instants
@@ -115,9 +119,26 @@ def test_paper_scenarios_solve_from_defaults(name, request):
     assert sol.success, sol.summary()
     assert sol.options.intervals == 50
     assert sol.q.shape == (51, 5) and sol.jerk.shape == (50, 5)
-    assert [s.name for s in sol.stages][0] == "smooth"  # continuation, no user guess
+    # No guess of the user's: the cold stages on the coarse grid, then the full grid from it
+    assert [s.name for s in sol.stages][:2] == ["coarse-smooth", "coarse-full"]
+    assert sol.stages[2].name == "warm" and sol.stages[2].variables > sol.stages[0].variables
+    assert sol.extra["warm_start"] == {"from": "coarse grid", "intervals": 15, "used": True}
     assert all(s.iterations > 0 for s in sol.stages)
     assert np.isfinite(sol.effort) and sol.effort > 0
+
+
+def test_the_coarse_first_pass_lands_no_worse_than_one_grid(paper_solution):
+    from liftsim.ocp.solve import solve
+
+    sc = load_scenario(PAPER_TOML)
+    one = solve(sc.subject, sc.task, replace(sc.options, coarse_intervals=0))
+    assert one.success and [s.name for s in one.stages] == ["smooth", "full"]
+    coarse, single = (s.extra["criterion"]["objective"] for s in (paper_solution, one))
+    print(f"criterion coarse first {coarse:.6f} ({paper_solution.iterations} iterations), "
+          f"one grid {single:.6f} ({one.iterations})")
+    assert coarse <= single * (1 + 1e-3)
+    # the paper's rules hold on the fine grid whichever way it started
+    assert paper_solution.max_violation <= 1e-6
 
 
 def test_stage_statistics_are_reported(paper_solution):
@@ -380,7 +401,8 @@ def test_without_layout_and_other_constraints(paper_relaxed_solution, paper_solu
                 or cons.box_head or cons.box_trunk or cons.box_thigh)
     assert not (cons.cg_behind or cons.cg_above)
     assert cons.strength and cons.range_of_motion
-    assert [s.name for s in sol.stages] == ["full"]  # nothing to continue from
+    # nothing to continue from: one full stage on the coarse grid, then the fine grid
+    assert [s.name for s in sol.stages] == ["coarse-full", "warm"]
     assert not any(k.startswith(("layout.", "other.")) for k in sol.violations)
     assert sol.max_violation <= TOL
     # A relaxation of the full problem: its criterion (effort and smoothing) is lower.
