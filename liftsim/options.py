@@ -147,12 +147,15 @@ class Options:
             that the motion is unique)
         continuation: solve without the layout constraints first (the box
             kept in front of the knees instead), then warm-start the full problem
-        coarse_intervals: a cold start on at least twice this many intervals
-            first solves the task on this many, then starts the full grid from
-            that motion and its order of contacts (the ``warm`` stages); 0: off.
-            On the paper's lifts (N = 50 and 100) 15 was 2-4x faster than the
-            cold stages on the full grid and landed at the same or a lower
-            optimum (``benchmarks/bench_ocp.py``)
+        coarse_intervals: a cold start on at least twice this many intervals,
+            with a smoothing weight, first solves the task on this many, then
+            starts the full grid from that motion and its order of contacts
+            (the ``warm`` stages); 0: off. On the paper's lifts (N = 50 and 100)
+            15 was 2-4x faster than the cold stages on the full grid and landed
+            at the same or a lower optimum (``benchmarks/bench_ocp.py``).
+            Without smoothing (both jerk weights 0) the arms are nearly free and
+            the coarse motion led to a 2 % higher optimum on the table lift, so
+            the pass is skipped there
         verbose: print the solver's iteration log
     """
 

@@ -15,10 +15,11 @@ Stages of a solve (each reported in ``Solution.stages``):
   of the built-in library (:mod:`liftsim.ocp.library`), which
   ``initial_guess="library"`` asks for first.
 * from defaults on a fine grid (``options.intervals`` at least twice
-  ``options.coarse_intervals``): the cold stages on the coarse grid first
-  (``coarse-smooth``, ``coarse-full``: a fifth of the cost per iteration at
-  N = 50), then the ``warm`` stages on the fine grid from that motion. If the
-  coarse solve or the warm stages fail, the cold stages run on the fine grid.
+  ``options.coarse_intervals``, a smoothing weight on): the cold stages on the
+  coarse grid first (``coarse-smooth``, ``coarse-full``: a fifth of the cost per
+  iteration at N = 50), then the ``warm`` stages on the fine grid from that
+  motion. If the coarse solve or the warm stages fail, the cold stages run on
+  the fine grid.
 
 Every stage runs with ``options.solver`` (fatrop by default); if fatrop does
 not converge the same stage is solved again by IPOPT (``<stage>-ipopt``)
@@ -146,7 +147,9 @@ def _coarse_guess(subject: Subject, task: Task, options: Options,
     names), so iterations and times count all the work.
     """
     n = options.coarse_intervals
-    if n == 0 or options.intervals < 2 * n or run.out_of_time():
+    smoothed = options.jerk_weight > 0 or options.jerk_change_weight > 0
+    if n == 0 or options.intervals < 2 * n or not smoothed or run.out_of_time():
+        # Without smoothing, the coarse motion led to higher optima (Options.coarse_intervals).
         return None, None
     left = None if run.deadline is None else max(run.deadline - _time.perf_counter(), 1e-3)
     coarse_options = replace(options, intervals=n, coarse_intervals=0, time_limit=left)

@@ -175,3 +175,9 @@ def test_the_pure_criterion_is_one_switch_away(smooth_solution, pure_solution):
     assert crit["objective"] == pytest.approx(sol.effort, rel=1e-12)
     # Smoothing costs effort: the pure criterion's optimum has the lower effort.
     assert sol.effort <= smooth_solution.effort
+
+
+def test_the_pure_criterion_skips_the_coarse_first_pass(pure_solution):
+    # Without smoothing the coarse motion led to higher optima (Options.coarse_intervals).
+    assert [s.name for s in pure_solution.stages] == ["smooth", "full"]
+    assert "warm_start" not in pure_solution.extra
