@@ -271,6 +271,9 @@ def main() -> None:
     parser.add_argument("--baseline", default=BASELINE, help="git revision of 'today'")
     parser.add_argument("--intervals", type=int, nargs="+", default=[50, 100])
     parser.add_argument("--skip-baseline", action="store_true")
+    parser.add_argument("--kinds", nargs="+", choices=("paper", "defaults", "warm", "setup"),
+                        default=["paper", "defaults", "warm", "setup"],
+                        help="which groups of rows to run (default all)")
     parser.add_argument("--setup-only", action="store_true",
                         help="only the set-up rows: new subject, new N, whole process")
     args = parser.parse_args()
@@ -281,7 +284,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="bench-ocp-") as tmp:
         base = None if args.skip_baseline or args.setup_only else export(args.baseline, Path(tmp))
         for n in [] if args.setup_only else args.intervals:
-            for kind in ("paper", "defaults"):
+            for kind in [k for k in ("paper", "defaults") if k in args.kinds]:
                 for table, scenario in SCENARIOS.items():
                     case = f"{kind}, {table}"
                     spec = {"scenario": scenario, "N": n, "paper": kind == "paper"}
@@ -320,7 +323,7 @@ def main() -> None:
                         print(f"{'':<22s}speed-up (solve time) "
                               f"{today['solve'] / new['solve']:.1f}x, iterations "
                               f"{today['iterations']} -> {new['iterations']}", flush=True)
-            for table, scenario in SCENARIOS.items():
+            for table, scenario in SCENARIOS.items() if "warm" in args.kinds else ():
                 spec = {"scenario": scenario, "N": n, "paper": True}
                 warm = run(ROOT, {**spec, "warm": True})
                 cold_n = run(ROOT, {**spec, "neighbour": True})  # that task from defaults
@@ -330,6 +333,8 @@ def main() -> None:
                             if warm["criterion"] > cold_n["criterion"] * (1 + 1e-4) else "")
                     print(f"{'':<22s}cold of that task: {cold_n['iterations']} iterations, "
                           f"criterion {cold_n['criterion']:.6f}{flag}", flush=True)
+    if "setup" not in args.kinds:
+        return
     # A subject never solved before: the body's numbers are parameters, so its
     # process loads the same kernels (before session 4, 45-96 s of building).
     for height, mass in ((1.63, 62.0), (1.91, 121.0)):
