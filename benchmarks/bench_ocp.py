@@ -130,6 +130,49 @@ obstacles only where the box can reach them). Set-up of a warm process
 (``--setup-only``, quiet): a new subject 1.6 s, a new N with the shape's
 kernels cached 5.5 s (N = 37) and 11 s (N = 75), the whole ``liftsim solve``
 process 6.9 s from a cold start and 3.1 s from the library.
+
+Session 6 (a cold start on N >= 30 with a smoothing weight solves 15 intervals
+first, then the full grid warm from that motion), quiet machine but for one
+other single-process job, warm kernel cache at -O1. "new 1 grid" is the same
+tree without the coarse pass (``coarse_intervals = 0``):
+
+======================  ===========  ====  =====  =======  =====  =========
+case                    formulation  N     iters  solve s  ms/it  criterion
+======================  ===========  ====  =====  =======  =====  =========
+defaults, table         today        50    101    3.96     39.2   0.823810
+defaults, table         new fatrop   50    131    1.01     7.7    0.825293
+defaults, table         new 1 grid   50    145    2.56     17.6   0.832448
+defaults, table         new library  50    21     0.33     15.7   0.830557
+defaults, no table      today        50    153    8.05     52.6   0.588141
+defaults, no table      new fatrop   50    163    1.66     10.2   0.656838
+defaults, no table      new 1 grid   50    180    3.32     18.5   0.656838
+defaults, table         today        100   813    136.49   167.9  0.831190
+defaults, table         new fatrop   100   140    1.41     10.0   0.824392
+defaults, table         new 1 grid   100   202    5.52     27.3   0.833371
+defaults, table         new library  100   28     0.85     30.4   0.828854
+defaults, no table      today        100   1214   248.43   204.6  0.574035
+defaults, no table      new fatrop   100   234    3.39     14.5   0.654685
+defaults, no table      new 1 grid   100   241    5.76     23.9   0.654685
+warm +10 %, table       new          50    11     0.43     39.5   0.482133
+warm +10 %, table       new          100   14     0.75     53.3   0.476211
+======================  ===========  ====  =====  =======  =====  =========
+
+The coarse pass lands at the same or a lower optimum on these four lifts
+(-0.86 % and -1.08 % with the table) at 2-4x less solver time; N = 100 from
+defaults with the table takes 1.4 s. The library start now lands 0.5-0.6 %
+above the default cold start with the table (flagged: the library was built by
+the one-grid cold solve). The rows of the paper's constraint set (jerk weight
+0) are those of the one-grid solve, since the pass is skipped without a
+smoothing weight: there it landed 2 % higher (0.4543 against 0.4447 at N = 50
+with the table); at N = 50, paper set, table: today 199 iterations / 7.8 s,
+new 197 / 1.9 s (4.0x), criterion 0.44521 against 0.44475. Set-up: a new
+subject 1.0 s (build column), a new N with the kernels cached 3.9-4.2 s;
+the whole ``liftsim solve`` process 2.9 s from a cold start and 1.7 s from the
+library (median of 3, with the other job running; 1.3-1.5 s quiet).
+Where the time goes (defaults, table, N = 50): 131 iterations at 7.7 ms; of
+them 101 on the coarse grid (about 3.5 ms each) and 30 on the fine one (about
+17 ms each). The 0.1 s goal needs about 10 such iterations: a warm start
+from a neighbour takes 11-14.
 """
 
 from __future__ import annotations
