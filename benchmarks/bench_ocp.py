@@ -169,10 +169,11 @@ new 197 / 1.9 s (4.0x), criterion 0.44521 against 0.44475. Set-up: a new
 subject 1.0 s (build column), a new N with the kernels cached 3.9-4.2 s;
 the whole ``liftsim solve`` process 2.9 s from a cold start and 1.7 s from the
 library (median of 3, with the other job running; 1.3-1.5 s quiet).
-Where the time goes (defaults, table, N = 50): 131 iterations at 7.7 ms; of
-them 101 on the coarse grid (about 3.5 ms each) and 30 on the fine one (about
-17 ms each). The 0.1 s goal needs about 10 such iterations: a warm start
-from a neighbour takes 11-14.
+Where the time goes (defaults, table, N = 50, the demo's run on a quiet
+machine: 0.78 s): ``coarse-smooth`` 50 iterations at 3.3 ms, ``coarse-full`` 51
+at 5.4 ms, ``warm`` on the fine grid 30 at 11.4 ms. The 0.1 s goal needs
+about 10 fine iterations and no coarse ones: a warm start from a neighbour
+takes 11-14.
 """
 
 from __future__ import annotations
