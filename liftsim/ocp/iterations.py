@@ -168,8 +168,14 @@ class FatropReport:
         if row is not None:
             self.iterations += 1
             if self.progress is not None:
-                self.progress(progress_line(self.stage, int(row.group(1)),
-                                            float(row.group(3)), bool(row.group(2))))
+                # A progress that prints (progress=print) must reach the real stream,
+                # not come back into this one halfway through a write.
+                sys.stdout = self._stream  # type: ignore[assignment]
+                try:
+                    self.progress(progress_line(self.stage, int(row.group(1)),
+                                                float(row.group(3)), bool(row.group(2))))
+                finally:
+                    sys.stdout = self  # type: ignore[assignment]
             return True
         if text.startswith("operation") and "time (s)" in text:
             self._in_timers = True

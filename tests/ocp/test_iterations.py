@@ -57,6 +57,17 @@ def test_rows_become_progress_lines_and_fatrop_text_is_dropped():
     assert stdout.getvalue() == "before\nafter, no newline"
 
 
+def test_a_progress_that_prints_reaches_the_real_stream_whole():
+    with _stdout() as stdout:
+        with FatropReport("full", print):
+            _feed(FATROP_TEXT + "after", pieces=11)
+        assert sys.stdout is stdout
+    expected = "".join(line + "\n" for line in (
+        progress_line("full", 0, 8.4), progress_line("full", 1, 5.01251058),
+        progress_line("full", 2, 4.64097422, restoration=True))) + "after"
+    assert stdout.getvalue() == expected
+
+
 def test_echo_writes_everything_on():
     lines: list[str] = []
     with _stdout() as stdout, FatropReport("full", lines.append, echo=True):
