@@ -139,12 +139,13 @@ def _warm_stages(run: StageRunner, dynamics: Dynamics,
     return stage
 
 
-def _coarse_guess(subject: Subject, task: Task, options: Options,
+def _coarse_guess(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
                   run: StageRunner) -> tuple[Solution | None, dict | None]:
     """The task solved cold on ``options.coarse_intervals``, for the fine grid to start from.
 
-    Its stages join the fine solve's statistics (``coarse-`` in front of their
-    names), so iterations and times count all the work.
+    It reuses the fine solve's end postures. Its stages join the fine solve's
+    statistics (``coarse-`` in front of their names), so iterations and times
+    count all the work.
     """
     n = options.coarse_intervals
     smoothed = options.jerk_weight > 0 or options.jerk_change_weight > 0
@@ -154,8 +155,10 @@ def _coarse_guess(subject: Subject, task: Task, options: Options,
     left = None if run.deadline is None else max(run.deadline - _time.perf_counter(), 1e-3)
     coarse_options = replace(options, intervals=n, coarse_intervals=0, time_limit=left)
     progress = run.progress
-    coarse = solve(subject, task, coarse_options,
-                   progress=None if progress is None else (lambda line: progress("coarse " + line)))
+    coarse = _solve_between(
+        subject, task, coarse_options, dynamics, run.q0, run.q1,
+        None if progress is None else (lambda line: progress("coarse " + line)),
+        initial_guess=None, cold_fallback=True, t_build=_time.perf_counter())
     run.adopt(coarse.stages, prefix="coarse-", build_time=coarse.build_time_s)
     origin = {"from": "coarse grid", "intervals": n, "used": False}
     return (coarse if coarse.success else None), origin
@@ -273,6 +276,18 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     q0, q1 = end_postures(subject, task, dynamics, options.contact_tolerance)
     if options.constraints.strength:
         check_static_strength(subject, task, dynamics, q0, q1)
+    return _solve_between(subject, task, options, dynamics, q0, q1, progress, initial_guess,
+                          cold_fallback, t_build)
+
+
+def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
+                   q0: np.ndarray, q1: np.ndarray, progress: Progress | None,
+                   initial_guess: Solution | str | None, cold_fallback: bool,
+                   t_build: float) -> Solution:
+    """:func:`solve` once the end postures are known (the coarse pass reuses them).
+
+    ``t_build``: the ``time.perf_counter()`` at which this solve's set-up began.
+    """
     values = parameter_values(subject, task, options, dynamics, q0, q1)
     check_body_clearance(options, task, dynamics, values, q0, q1)
     params = parameter_vector(values)
@@ -286,7 +301,7 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     elif initial_guess is not None:
         origin = {"from": "solution", "name": initial_guess.name}
     else:
-        guess, origin = _coarse_guess(subject, task, options, run)
+        guess, origin = _coarse_guess(subject, task, options, dynamics, run)
     if guess is not None:
         result = _warm_stages(run, dynamics, guess)
         origin["used"] = result.success
