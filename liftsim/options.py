@@ -156,6 +156,10 @@ class Options:
             Without smoothing (both jerk weights 0) the arms are nearly free and
             the coarse motion led to a 2 % higher optimum on the table lift, so
             the pass is skipped there
+        atlas_starts: how many of the atlas's nearest solved lifts
+            (:mod:`liftsim.ocp.atlas`) a solve without a guess of the caller's
+            starts from in turn, before the coarse and cold stages; 0: none, the
+            cold path only
         verbose: print the solver's iteration log
     """
 
@@ -174,11 +178,13 @@ class Options:
     criterion: str = "effort"
     continuation: bool = True
     coarse_intervals: int = 15
+    atlas_starts: int = 2
     verbose: bool = False
 
     def __post_init__(self) -> None:
         for name, low, high in (("intervals", 4, 1000), ("samples_between_nodes", 0, 20),
-                                ("max_iterations", 1, 100000), ("coarse_intervals", 0, 500)):
+                                ("max_iterations", 1, 100000), ("coarse_intervals", 0, 500),
+                                 ("atlas_starts", 0, 10)):
             object.__setattr__(self, name, check_int(f"options.{name}", getattr(self, name),
                                                      low, high))
         if 0 < self.coarse_intervals < 4:

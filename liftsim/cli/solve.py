@@ -11,7 +11,7 @@ from liftsim.cli._common import check_output_folder, int_in
 from liftsim.cli._exit import EXIT_OK, EXIT_SOLVER
 from liftsim.errors import InputError
 from liftsim.ocp.iterations import is_iteration
-from liftsim.ocp.solve import LIBRARY, solve
+from liftsim.ocp.solve import solve
 from liftsim.scenario import load_scenario
 from liftsim.solution import now_iso
 
@@ -28,12 +28,12 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     changes = {name: getattr(args, name) for name in ("intervals", "max_iterations",
                                                        "time_limit", "solver")
                if getattr(args, name) is not None}
+    if args.warm_start == "cold":
+        changes["atlas_starts"] = 0
     if changes:
         options = replace(options, **changes)
     progress = None if args.quiet else _live_progress(sys.stderr)
-    guess = LIBRARY if args.warm_start == "library" else None
-    solution = solve(scenario.subject, scenario.task, options, progress=progress,
-                     initial_guess=guess)
+    solution = solve(scenario.subject, scenario.task, options, progress=progress)
     if progress is not None:
         progress.finish()
     # Plots, reports and playback label the lift by its scenario, not by its folder.
@@ -93,9 +93,10 @@ def register(sub: Any) -> None:
     p.add_argument("--time-limit", type=float, default=None,
                    help="wall-time limit of the solve [s]: IPOPT stops within an iteration, "
                    "fatrop after its stage")
-    p.add_argument("--warm-start", choices=("none", "library"), default="none",
-                   help="start from the nearest solved lift of the built-in library "
-                        "(fewer iterations; the default is a cold start)")
+    p.add_argument("--warm-start", choices=("atlas", "cold", "library", "none"), default="atlas",
+                   help="atlas (default; 'library' and 'none' mean the same): start from the "
+                        "nearest solved lifts shipped with liftsim, then the cold stages if "
+                        "they fail; cold: the coarse and cold stages only")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
     p.add_argument("--report", action="store_true",
                    help="also print peak ratios, L5/S1 load and the active constraint groups")

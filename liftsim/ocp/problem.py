@@ -182,10 +182,22 @@ class StageProblem:
             oracle = nlp_oracle(expressions, derivatives, solver, name="lift")
         return oracle
 
-    def solver(self, name: str, options: dict) -> ca.Function:
-        """An nlpsol of this NLP (built once per option set)."""
-        key = (name, repr(sorted(options.items())))
+    def solver(self, name: str, options: dict, pattern: bytes = b"") -> ca.Function:
+        """An nlpsol of this NLP (built once per option set and bound pattern).
+
+        Args:
+            name: the solver plugin
+            options: its option dictionary
+            pattern: :func:`bound_pattern` of the bounds it is called with. CasADi's
+                fatrop interface rebuilds its solver when the pattern changes between
+                calls and then drops every ``fatrop.*`` option (max_iter, tol,
+                mu_init...): a stage then ran on fatrop's defaults, up to 1000
+                iterations, whatever its budget. One nlpsol per pattern keeps them.
+        """
+        key = (name, repr(sorted(options.items())), pattern)
         if key not in self._solvers:
+            if len(self._solvers) >= _MAX_SOLVERS:
+                del self._solvers[next(iter(self._solvers))]
             opts = dict(options)
             if name == "fatrop":
                 opts["structure_detection"] = "auto"
@@ -414,6 +426,15 @@ class StageProblem:
         return float(h / 6 * (nodes[0] + nodes[-1] + 2 * nodes[1:-1].sum() + 4 * mids.sum()))
 
 
+def bound_pattern(lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> bytes:
+    """What fatrop's row classification reads off the bounds: equal, free or neither, per row."""
+    lb, ub = np.concatenate([lbx, lbg]), np.concatenate([ubx, ubg])
+    return (np.packbits(lb == ub).tobytes() + b"|"
+            + np.packbits(np.isinf(lb) & np.isinf(ub)).tobytes())
+
+
+#: nlpsol instances kept per problem (one per option set and bound pattern).
+_MAX_SOLVERS = 32
 #: Built problems by (body template, structure), the oldest dropped beyond the limit.
 _BUILT: dict[tuple[str, Structure], StageProblem] = {}
 _MAX_BUILT = 16

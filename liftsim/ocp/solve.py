@@ -39,15 +39,15 @@ from liftsim.body.dynamics import Dynamics, dynamics_for
 from liftsim.body.model import POINT_INDEX, load_model
 from liftsim.body.posture import end_postures
 from liftsim.errors import InputError
-from liftsim.ocp import library
+from liftsim.ocp import atlas
 from liftsim.ocp import schedule as sched
 from liftsim.ocp.assemble import assemble
 from liftsim.ocp.motion import minimum_jerk
-from liftsim.ocp.motion import sample as sample_motion
 from liftsim.ocp.parameters import parameter_vector
 from liftsim.ocp.preflight import (
     check_body_clearance,
     check_static_strength,
+    check_way_out,
     parameter_values,
     points_at_rest,
 )
@@ -61,7 +61,29 @@ from liftsim.task import Task, check_layout
 
 #: Re-solves of a warm start while samples switch alternative.
 MAX_SWITCH_ROUNDS = 2
-#: ``initial_guess`` that asks for the nearest lift of :mod:`liftsim.ocp.library`.
+#: A switch round that lowers the objective by less than this share ends the rounds.
+SWITCH_GAIN = 2e-3
+#: Iterations of the last resort, IPOPT on the stage fatrop failed: 60-85 ms each,
+#: and the runs that failed went on to "infeasible" after 250-990.
+IPOPT_BUDGET = 150
+#: Families of rules that can make a task infeasible, each left out in turn to
+#: find the one that blocks it (:func:`_diagnose`).
+BLOCKING_FAMILIES: tuple[tuple[str, ...], ...] = (
+    ("balance.stability",), ("kinetic.strength",), ("layout.box_table",),
+    ("layout.box_knee",),
+    ("layout.box_head", "layout.box_trunk", "layout.box_thigh", "layout.box_shin"),
+    ("other.cg_behind", "other.cg_above"),
+)
+#: Families tried before a failed solve gives up naming the blocking rule.
+DIAGNOSIS_TRIES = 3
+#: What a row's violation is measured in, by group.
+UNITS = {"balance.stability": "moment about the foot's edge / (m g H)",
+         "kinetic.strength": "moment / strength - 1",
+         "layout.box_table": "m", "layout.box_knee": "m", "layout.box_head": "m",
+         "layout.box_trunk": "m", "layout.box_thigh": "m", "layout.box_shin": "m",
+         "other.cg_behind": "m", "other.cg_above": "m"}
+#: ``initial_guess`` that asks for the nearest lifts of :mod:`liftsim.ocp.atlas` (the
+#: default without a guess; kept as a name for scripts that ask for it).
 LIBRARY = "library"
 
 
@@ -81,16 +103,10 @@ def _check_arguments(subject: object, task: object, options: object, progress: o
     check_layout(task, subject.height)
 
 
-def _motion_of(guess: Solution | library.LibraryLift, n: int, duration: float
-               ) -> tuple[np.ndarray, ...]:
-    """Node states and jerks of a previous solution, resampled onto ``n`` intervals."""
-    scale = guess.time[-1] / duration  # a guess of another lift time is stretched
-    t_new = np.linspace(0.0, duration, n + 1)
-    q, qd, qdd = sample_motion(guess.time, guess.q, guess.qd, guess.qdd, guess.jerk,
-                               t_new * scale)
-    qd, qdd = qd * scale, qdd * scale**2
-    jerk = np.diff(qdd, axis=0) / np.diff(t_new)[:, None]
-    return q, qd, qdd, jerk
+def _motion_of(guess: Solution | atlas.AtlasLift, run: StageRunner) -> tuple[np.ndarray, ...]:
+    """Node states and jerks of a known motion on this task's grid, lift time and end postures."""
+    return atlas.start_motion(guess.time, guess.q, guess.qd, guess.qdd, guess.jerk, run.q0,
+                              run.q1, run.task.duration, run.options.intervals)
 
 
 def _structure(options: Options, task: Task, subject: Subject, form: str,
@@ -102,16 +118,32 @@ def _structure(options: Options, task: Task, subject: Subject, form: str,
                      layout_form=form)
 
 
+def warm_iteration_budget(intervals: int) -> int:
+    """Iterations a warm stage gets (from a neighbour's or an atlas lift's motion).
+
+    Warm stages that converged took 12-80 iterations (atlas starts across the
+    population benchmark, N = 15-100); the ones that ran longer sat in fatrop's
+    restoration phase and failed after up to 1000 (15 s), where the next
+    candidate start converged. So a stage that has not converged by this budget
+    gives way to the next start.
+    """
+    return max(120, 2 * intervals)
+
+
 def _warm_stages(run: StageRunner, dynamics: Dynamics,
-                 guess: Solution | library.LibraryLift) -> Stage:
-    """Start from a neighbouring solution.
+                 guess: Solution | atlas.AtlasLift, relax: tuple[str, ...] = ()) -> Stage:
+    """Start from a known motion (a neighbouring solution, an atlas lift).
 
     With the guess's own decision vector and multipliers (same problem shape):
     that problem, warm, by IPOPT, which takes multipliers. Otherwise the mode
-    form with the schedule read off the guess's motion, then switch rounds until
-    no sample needs one.
+    form with the schedule read off the guess's motion (stretched to this lift
+    time and bent to this task's end postures), then switch rounds until no
+    sample needs one. Every stage has :func:`warm_iteration_budget`; a fatrop
+    failure is left to the caller, who has other starts to try first. ``relax``:
+    constraint groups left out (:meth:`StageRunner.run`), with no switch rounds.
     """
     o, t, s = run.options, run.task, run.subject
+    budget = warm_iteration_budget(o.intervals)
     previous = getattr(guess, "_warm_start", None)
     if previous is not None:
         problem = run.problem(dynamics, previous.structure)
@@ -119,12 +151,15 @@ def _warm_stages(run: StageRunner, dynamics: Dynamics,
                 and guess.time[-1] == t.duration)
         if same and previous.w.size == problem.nw:
             return run.run("warm", problem, previous.w, previous.schedule,
-                           warm=(previous.lam_g, previous.lam_x), solver="ipopt")
+                           warm=(previous.lam_g, previous.lam_x), solver="ipopt",
+                           fallback=False, max_iterations=budget)
     problem = run.problem(dynamics, _structure(o, t, s, "modes"))
-    w = problem.pack(*_motion_of(guess, o.intervals, t.duration), run.params)
+    w = problem.pack(*_motion_of(guess, run), run.params)
     schedule = sched.from_values(sched.alternatives(problem, w, run.params))
-    stage = run.run("warm", problem, w, schedule, warm=True)
-    for k in range(MAX_SWITCH_ROUNDS):
+    name = "warm" if not relax else "without-" + "+".join(relax)
+    stage = run.run(name, problem, w, schedule, warm=True, fallback=False,
+                    max_iterations=budget, relax=relax)
+    for k in range(0 if relax else MAX_SWITCH_ROUNDS):
         if not stage.success or run.out_of_time():
             break
         values = sched.alternatives(problem, stage.w, run.params)
@@ -132,10 +167,14 @@ def _warm_stages(run: StageRunner, dynamics: Dynamics,
                                          sched.multipliers(problem, stage.lam_g))
         if count == 0:
             break
-        nxt = run.run(f"switch{k + 1}", problem, stage.w, schedule, warm=True)
+        nxt = run.run(f"switch{k + 1}", problem, stage.w, schedule, warm=True,
+                      fallback=False, max_iterations=budget)
         if not nxt.success or nxt.stats.objective >= stage.stats.objective:
             break
+        gain = 1.0 - nxt.stats.objective / stage.stats.objective
         stage = nxt
+        if gain < SWITCH_GAIN:
+            break
     return stage
 
 
@@ -158,23 +197,42 @@ def _coarse_guess(subject: Subject, task: Task, options: Options, dynamics: Dyna
     coarse = _solve_between(
         subject, task, coarse_options, dynamics, run.q0, run.q1,
         None if progress is None else (lambda line: progress("coarse " + line)),
-        initial_guess=None, cold_fallback=True, t_build=_time.perf_counter())
+        initial_guess=None, cold_fallback=True, t_build=_time.perf_counter(), use_atlas=False)
     run.adopt(coarse.stages, prefix="coarse-", build_time=coarse.build_time_s)
     origin = {"from": "coarse grid", "intervals": n, "used": False}
     return (coarse if coarse.success else None), origin
 
 
-def _library_guess(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarray,
-                   q1: np.ndarray) -> tuple[library.LibraryLift | None, dict]:
-    """The library lift nearest to the task, and what the solution records about it."""
+def _atlas_guesses(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarray,
+                   q1: np.ndarray, count: int) -> list[tuple[atlas.AtlasLift, float]]:
+    """The ``count`` atlas lifts nearest to the task, nearest first, with their distances."""
     grip = POINT_INDEX["grip"]
     boxes = [points_at_rest(dynamics, q)[:, grip] for q in (q0, q1)]
-    found = library.nearest(library.features(subject.height, subject.mass, task.load,
-                                             task.duration, *boxes, task.table))
-    if found is None:
-        return None, {"from": LIBRARY, "name": None, "used": False}
-    lift, dist = found
-    return lift, {"from": LIBRARY, "name": lift.name, "distance": dist}
+    weakest = min(subject.strength_multiplier.as_array())
+    found = atlas.features(subject.height, subject.mass, task, *boxes, weakest=weakest)
+    return atlas.nearest(found, atlas.table_kind(task.table), count)
+
+
+def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
+                ) -> tuple[Stage | None, dict]:
+    """The warm stages from the nearest atlas lifts in turn, until one succeeds.
+
+    Returns:
+        The last stage run (None if the atlas has no comparable lift) and what
+        the solution records about the start.
+    """
+    s, t = run.subject, run.task
+    origin: dict = {"from": LIBRARY, "name": None, "used": False, "tried": []}
+    stage = None
+    for lift, dist in _atlas_guesses(s, t, dynamics, run.q0, run.q1, count):
+        if run.out_of_time():
+            break
+        stage = _warm_stages(run, dynamics, lift)
+        origin["tried"].append(lift.name)
+        origin.update(name=lift.name, distance=round(dist, 3), used=stage.success)
+        if stage.success:
+            break
+    return stage, origin
 
 
 def _box_in_front_of_knees(run: StageRunner, dynamics: Dynamics) -> bool:
@@ -222,7 +280,8 @@ def _cold_stages(run: StageRunner, dynamics: Dynamics, fallback: bool = True) ->
                        fallback=fallback, max_iterations=cap)
     modes = run.problem(dynamics, _structure(o, t, s, "modes"))
     smooth = run.run("smooth", modes, modes.pack(q, qd, qdd, jerk, run.params),
-                     sched.in_front_of_knee(modes) if cons.box_knee else {})
+                     sched.in_front_of_knee(modes) if cons.box_knee else {},
+                     fallback=fallback, max_iterations=cap)
     if run.out_of_time():
         return smooth if not smooth.success else run.stop(
             smooth, "time limit reached after the smooth stage: the table and knee rules "
@@ -276,6 +335,8 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     q0, q1 = end_postures(subject, task, dynamics, options.contact_tolerance)
     if options.constraints.strength:
         check_static_strength(subject, task, dynamics, q0, q1)
+    if options.constraints.box_table:
+        check_way_out(task, dynamics, q0)
     return _solve_between(subject, task, options, dynamics, q0, q1, progress, initial_guess,
                           cold_fallback, t_build)
 
@@ -283,10 +344,12 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
 def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
                    q0: np.ndarray, q1: np.ndarray, progress: Progress | None,
                    initial_guess: Solution | str | None, cold_fallback: bool,
-                   t_build: float) -> Solution:
+                   t_build: float, use_atlas: bool = True) -> Solution:
     """:func:`solve` once the end postures are known (the coarse pass reuses them).
 
-    ``t_build``: the ``time.perf_counter()`` at which this solve's set-up began.
+    ``t_build``: the ``time.perf_counter()`` at which this solve's set-up began;
+    ``use_atlas``: whether to try the atlas's lifts (not on the coarse pass, which
+    runs when they failed).
     """
     values = parameter_values(subject, task, options, dynamics, q0, q1)
     check_body_clearance(options, task, dynamics, values, q0, q1)
@@ -294,39 +357,105 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
     run = StageRunner(subject, task, options, q0, q1, params, progress)
     build_time = _time.perf_counter() - t_build
 
-    result = None
-    guess, origin = initial_guess, None
-    if isinstance(initial_guess, str):
-        guess, origin = _library_guess(subject, task, dynamics, q0, q1)
-    elif initial_guess is not None:
+    result, origin = None, None
+    if isinstance(initial_guess, Solution):
         origin = {"from": "solution", "name": initial_guess.name}
-    else:
-        guess, origin = _coarse_guess(subject, task, options, dynamics, run)
-    if guess is not None:
-        result = _warm_stages(run, dynamics, guess)
+        result = _warm_stages(run, dynamics, initial_guess)
         origin["used"] = result.success
-    caller_guess = initial_guess is not None
+        if not (result.success or cold_fallback):
+            return _solution(run, result, dynamics, origin, build_time)
     # Some stage always runs, even past the time limit (its answer is reported as stopped).
-    if result is None or (not result.success and (cold_fallback or not caller_guess)
-                          and not run.out_of_time()):
-        # Without a guess of the caller's, a full stage that fatrop fails tries the
-        # library before IPOPT: on the lifts measured (10-15 kg onto a 1.0 m table,
-        # N = 16 and 30) IPOPT from the cold start ended infeasible after 250-530
-        # iterations every time, where the library start converged in 28-41.
-        library_next = not caller_guess
-        result = _cold_stages(run, dynamics, fallback=not library_next)
-        if not result.success and library_next and not run.out_of_time():
-            # A cold start can stall in the disjunctions (a table at chest height, say)
-            # where a solved neighbour's order of contacts leads straight to a solution.
-            guess, origin = _library_guess(subject, task, dynamics, q0, q1)
-            origin["after"] = "cold start failed"
-            if guess is not None:
-                retry = _warm_stages(run, dynamics, guess)
-                origin["used"] = retry.success
-                if retry.success:
-                    result = retry
-        if result.ipopt_may_help and not run.out_of_time():
-            result = run.ipopt_retry(result)
+    if use_atlas and not _solved(result) and not run.out_of_time():
+        stage, found = _from_atlas(run, dynamics, options.atlas_starts)
+        if stage is not None:
+            result = stage if result is None or stage.success else result
+            origin = found if origin is None else {**origin, "after": found}
+    coarse_ran = False
+    if not _solved(result) and not run.out_of_time():
+        guess, found = _coarse_guess(subject, task, options, dynamics, run)
+        coarse_ran = found is not None
+        if guess is not None:
+            stage = _warm_stages(run, dynamics, guess)
+            found["used"] = stage.success
+            result = stage if result is None or stage.success else result
+            origin = found if origin is None else {**origin, "after": found}
+    if result is None or (not result.success and not run.out_of_time() and not coarse_ran):
+        # The cold stages on the fine grid only when no coarse pass ran: where the
+        # cold stages failed on 15 intervals they failed on 50 too, 5x dearer.
+        cold = _cold_stages(run, dynamics, fallback=False)
+        if result is None or cold.success or cold.solver == "fatrop":
+            result = cold
+    if result.ipopt_may_help and not run.out_of_time() and not use_atlas:
+        # Only on the coarse grid (IPOPT costs 5-10 fatrop iterations per iteration);
+        # on the fine grid a failed solve goes on to find the blocking rule instead.
+        result = run.ipopt_retry(result, IPOPT_BUDGET)
+    if not result.success and use_atlas and not run.out_of_time():
+        result = _diagnose(run, dynamics, result)
+    return _solution(run, result, dynamics, origin, build_time)
+
+
+def _suspects(run: StageRunner, failed: Stage) -> list[tuple[str, ...]]:
+    """Families of rules that may block a task, in the order they are tried.
+
+    Balance and strength first: a motion without them is still one a person
+    could make with a step or more strength, so it says what to change (a T =
+    1.5 s paper lift solves without the balance rule and also, through the
+    table top, without the table rule). Then the others, the most violated at
+    the failed answer first.
+    """
+    cons = run.options.constraints
+    on = [family for family in BLOCKING_FAMILIES
+          if any(getattr(cons, g.split(".", 1)[1]) for g in family)]
+    worst = violations(failed, run.params)
+    first = [f for f in on if f in BLOCKING_FAMILIES[:2]]
+    rest = sorted((f for f in on if f not in first),
+                  key=lambda family: -max(worst.get(g, 0.0) for g in family))
+    return first + rest
+
+
+def _diagnose(run: StageRunner, dynamics: Dynamics, failed: Stage) -> Stage:
+    """Which rule blocks a task no start could solve: the answer without it, marked infeasible.
+
+    Each suspect family of rules (:data:`BLOCKING_FAMILIES`, the most violated
+    at the failed answer first, :data:`DIAGNOSIS_TRIES` of them) is left out in
+    turn, from the nearest atlas lift. The first that lets the lift solve is the
+    answer: the returned stage holds that motion, with the task's full bounds,
+    so the solution's violations (and ``blocking``) show which rule it breaks
+    and by how much. If none does, the failed stage is returned as it was.
+    """
+    guesses = _atlas_guesses(run.subject, run.task, dynamics, run.q0, run.q1, 1)
+    if not guesses:
+        return failed
+    lift = guesses[0][0]
+    for family in _suspects(run, failed)[:DIAGNOSIS_TRIES]:
+        if run.out_of_time():
+            break
+        stage = _warm_stages(run, dynamics, lift, relax=family)
+        if not stage.success:
+            continue
+        lbg, ubg = stage.problem.bounds(run.limits, stage.schedule)
+        full = replace(stage, lbg=lbg, ubg=ubg)
+        broken = {g: v for g, v in violations(full, run.params).items() if g in family}
+        rule = max(broken, key=broken.get)
+        message = (f"infeasible: without {' and '.join(family)} the lift solves, and it "
+                   f"then breaks {rule} by {broken[rule]:.3g} ({UNITS.get(rule, '-')}); "
+                   "no motion found keeps every rule")
+        stats = replace(stage.stats, name="diagnosis", status="infeasible",
+                        return_status=message, iterations=0, solve_time_s=0.0,
+                        build_time_s=0.0)
+        run.stats.append(stats)
+        return replace(full, stats=stats)
+    return failed
+
+
+def _solved(stage: Stage | None) -> bool:
+    return stage is not None and stage.success
+
+
+def _solution(run: StageRunner, result: Stage, dynamics: Dynamics, origin: dict | None,
+              build_time: float) -> Solution:
+    """The :class:`Solution` of a solve's last stage."""
+    subject, task, options, params = run.subject, run.task, run.options, run.params
     problem, w = result.problem, result.w
     nodes = problem.unpack(w)
     X = np.hstack([nodes["q"], nodes["qd"], nodes["qdd"]]).T

@@ -16,7 +16,7 @@ import numpy as np
 
 from liftsim.body.dynamics import Dynamics
 from liftsim.ocp.iterations import FatropReport, IpoptReport, Progress
-from liftsim.ocp.problem import StageProblem, problem_for
+from liftsim.ocp.problem import StageProblem, bound_pattern, problem_for
 from liftsim.ocp.rules import Structure
 from liftsim.ocp.settings import iterations, solver_options, status_of
 from liftsim.options import Options
@@ -136,7 +136,8 @@ class StageRunner:
 
     def run(self, name: str, problem: StageProblem, w0: np.ndarray, schedule: dict | None,
             warm: tuple[np.ndarray, np.ndarray] | bool = False, solver: str | None = None,
-            fallback: bool = True, max_iterations: int | None = None) -> Stage:
+            fallback: bool = True, max_iterations: int | None = None,
+            relax: tuple[str, ...] = ()) -> Stage:
         """Solve one stage; fatrop failures are retried with IPOPT.
 
         Args:
@@ -150,9 +151,17 @@ class StageRunner:
                 caller, :meth:`ipopt_retry`, after something cheaper has been tried)
             max_iterations: a smaller iteration limit than the options' for this
                 solve (not for an IPOPT retry)
+            relax: constraint groups left out of this solve (their rows free), to
+                find which rule blocks a task; the stage's ``lbg`` and ``ubg`` are
+                the relaxed ones
         """
         lbx, ubx = problem.variable_bounds(self.limits, self.q0, self.q1, self.use)
         lbg, ubg = problem.bounds(self.limits, schedule)
+        if relax:
+            slices = problem.group_slices()
+            for group in relax:
+                if group in slices:
+                    lbg[slices[group]], ubg[slices[group]] = -np.inf, np.inf
         solver = solver or self.options.solver
         result = self._solve(name, problem, solver, w0, warm, schedule, (lbx, ubx, lbg, ubg),
                              max_iterations)
@@ -160,11 +169,17 @@ class StageRunner:
             result = self.ipopt_retry(result)
         return result
 
-    def ipopt_retry(self, failed: Stage) -> Stage:
-        """A stage fatrop failed, solved again by IPOPT from the same start."""
+    def ipopt_retry(self, failed: Stage, max_iterations: int | None = None) -> Stage:
+        """A stage fatrop failed, solved again by IPOPT from the same start.
+
+        Args:
+            failed: the stage
+            max_iterations: a smaller iteration limit than the options' for this solve
+        """
         w0, warm = failed.start
         return self._solve(f"{failed.stats.name}-ipopt", failed.problem, "ipopt", w0, warm,
-                           failed.schedule, (failed.lbx, failed.ubx, failed.lbg, failed.ubg))
+                           failed.schedule, (failed.lbx, failed.ubx, failed.lbg, failed.ubg),
+                           max_iterations)
 
     def _solve(self, name: str, problem: StageProblem, solver_name: str, w0: np.ndarray,
                warm: tuple | bool, schedule: dict | None, bnds: tuple,
@@ -183,8 +198,11 @@ class StageRunner:
                               callback=callback, time_limit=left, multipliers=multipliers,
                               log_iterations=self.progress is not None)
         start = _time.perf_counter()
-        solver = problem.solver(solver_name, opts) if callback is None else ca.nlpsol(
-            "lift", solver_name, problem.oracle(solver_name), opts)
+        if callback is None:
+            pattern = bound_pattern(lbx, ubx, lbg, ubg) if solver_name == "fatrop" else b""
+            solver = problem.solver(solver_name, opts, pattern)
+        else:
+            solver = ca.nlpsol("lift", solver_name, problem.oracle(solver_name), opts)
         self._count_build(_time.perf_counter() - start)
         build, self._unclaimed_build = self._unclaimed_build, 0.0
         args = {"x0": np.clip(w0, lbx, ubx), "p": self.params, "lbx": lbx, "ubx": ubx,

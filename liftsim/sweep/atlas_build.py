@@ -1,0 +1,112 @@
+"""Build the atlas of solved lifts, :mod:`liftsim.ocp.atlas`.
+
+Run ``python -m liftsim.sweep.atlas_build [--count 300] [--path PATH]``.
+
+The atlas's lifts are drawn from the working population with
+:func:`liftsim.sweep.population.draw` under :data:`SEED`, which the population
+benchmark never uses, so the benchmark measures lifts the atlas has not seen.
+Each is solved with liftsim's defaults, in draw order, starting from the atlas
+built so far (the first ones from the entries already in the file, or cold),
+and kept only when it succeeds and passes the plausibility checks
+(:mod:`liftsim.analysis.plausibility`): a motion no person would make should
+not seed others. The file is written after every kept lift, so an interrupted
+build resumes where it stopped.
+
+Kept apart from the atlas itself, which the solver reads: building it needs
+the solver and the population sampler.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from liftsim.analysis.plausibility import check
+from liftsim.errors import LiftsimError
+from liftsim.ocp import atlas
+from liftsim.ocp.solve import solve
+from liftsim.options import Options
+from liftsim.sweep.population import Draw, draw
+
+#: The atlas's own sample; the benchmark draws under other seeds.
+SEED = 20261221
+
+
+def _entry_of(d: Draw, options: Options) -> tuple[dict | None, str]:
+    """Solve one draw; its atlas entry (None when it is not kept) and a line saying why."""
+    try:
+        sol = solve(d.subject(), d.task(), options)
+    except LiftsimError as exc:
+        return None, f"refused: {exc}"
+    its = sum(s.iterations for s in sol.stages)
+    line = f"{sol.status}, effort {sol.effort:.3f}, {its} iterations"
+    if not sol.success:
+        return None, line
+    verdict = check(sol)
+    if not verdict.passed:
+        return None, line + f", implausible ({', '.join(verdict.failed)})"
+    box = sol.box_center
+    weakest = min(d.subject().strength_multiplier.as_array())
+    feats = atlas.features(d.height, d.mass, d.task(), box[0], box[-1], weakest=weakest)
+    return atlas.entry(d.id, atlas.table_kind(d.task().table), feats, sol.time, sol.q,
+                       sol.jerk), line
+
+
+def build(count: int, path: Path = atlas.PATH, progress: Callable[[str], None] = print,
+          options: Options | None = None) -> Path:
+    """Solve the first ``count`` draws of :data:`SEED` and write the kept ones to ``path``.
+
+    Entries already in ``path`` under the same names are kept and not solved
+    again (a rebuild after a model change starts from an empty file).
+
+    Args:
+        count: draws to try
+        path: the atlas file
+        progress: called with one line per draw
+        options: the solve options (default: liftsim's defaults)
+    """
+    options = options or Options()
+    entries: dict[str, dict] = {}
+    if path.exists():
+        data = json.loads(path.read_text())
+        if data.get("format") == atlas.FORMAT:
+            entries = {e["name"]: e for e in data["lifts"]}
+    seen = set(entries)
+    for d in draw(SEED, count):
+        if d.id in seen:
+            continue
+        start = time.perf_counter()
+        entry, line = _entry_of(d, options)
+        progress(f"{d.id} {d.description()}: {line} ({time.perf_counter() - start:.1f} s)")
+        if entry is None:
+            continue
+        entries[d.id] = entry
+        _write(path, list(entries.values()))
+    _write(path, list(entries.values()))
+    return path
+
+
+def _write(path: Path, entries: list[dict]) -> None:
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps({"format": atlas.FORMAT, "lifts": entries},
+                              separators=(",", ":")))
+    tmp.replace(path)
+    atlas.lifts.cache_clear()  # the next solve starts from the atlas as it is now
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line: ``--count``, ``--path``."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--count", type=int, default=300, help="draws to try (default 300)")
+    parser.add_argument("--path", type=Path, default=atlas.PATH, help="the atlas file")
+    args = parser.parse_args(argv)
+    build(args.count, args.path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

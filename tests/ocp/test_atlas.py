@@ -1,0 +1,175 @@
+"""The atlas of solved lifts, starts from it, and the solve's strategy around it."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from liftsim.errors import InfeasibleError, InputError
+from liftsim.ocp import atlas
+from liftsim.ocp.motion import sample
+
+RNG = np.random.default_rng(19)
+
+
+def _lift(name: str, kind: str = "open", **feats: float) -> atlas.AtlasLift:
+    base = {"start_x": 0.25, "start_z": 0.08, "end_x": 0.3, "end_z": 0.8, "box_width": 0.17,
+            "box_height": 0.17, "load": 0.1, "duration": 2.6, "weakest": 1.0}
+    if kind != "none":
+        base |= {"table_top": 0.76, "table_edge": 0.19}
+    base.update(feats)
+    z = np.zeros((3, 5))
+    return atlas.AtlasLift(name, base, kind, np.arange(3.0), z, z, z, z[:2])
+
+
+def test_the_nearest_lifts_come_in_order_of_scaled_distance_and_kind():
+    near, far = _lift("near", load=0.12), _lift("far", load=0.3)
+    closed, bare = _lift("closed", "closed"), _lift("bare", "none")
+    lib = (far, closed, near, bare)
+    query = dict(near.features)
+    found = atlas.nearest(query, "open", count=3, atlas=lib)
+    assert [lift.name for lift, _ in found] == ["near", "far", "closed"]
+    assert found[0][1] == pytest.approx(0.0)
+    assert found[1][1] == pytest.approx(0.18 / atlas.SCALES["load"])
+    # Another kind of table counts, but further away; no table is another space.
+    assert found[2][1] == pytest.approx(0.02 / atlas.SCALES["load"] + atlas.KIND_PENALTY)
+    assert [lift.name for lift, _ in atlas.nearest(bare.features, "none", 5, lib)] == ["bare"]
+
+
+def test_features_are_fractions_of_stature_and_body_mass():
+    from liftsim.task import Posture, Table, Task
+
+    task = Task(load=8.0, box_width=0.3, box_height=0.3, duration=2.0,
+                start=Posture(box_center=(0.45, 0.15)), end=Posture(box_center=(0.55, 1.52)),
+                table=Table(front_edge_x=0.35, top_height=1.37))
+    f = atlas.features(2.0, 80.0, task, np.array([0.4, 0.2]), np.array([0.6, 1.5]), 0.5)
+    assert f["start_x"] == pytest.approx(0.2) and f["end_z"] == pytest.approx(0.75)
+    assert f["table_top"] == pytest.approx(1.37 / 2) and f["load"] == pytest.approx(0.1)
+    assert f["duration"] == 2.0 and f["weakest"] == 0.5 and set(f) == set(atlas.SCALES)
+
+
+def test_an_entry_stores_the_start_and_the_jerks_and_reads_back_the_same_motion(tmp_path):
+    n, duration = 20, 2.0
+    jerk = RNG.normal(0.0, 30.0, (n, 5))
+    jerk -= jerk.mean(axis=0)  # keep the motion small; any jerks will do
+    time = np.linspace(0.0, duration, n + 1)
+    q0 = RNG.uniform(-1, 1, 5)
+    feats = dict(_lift("x").features, duration=duration)
+    e = atlas.entry("x", "open", feats, time, np.vstack([q0] * (n + 1)), jerk, digits=12)
+    path = tmp_path / "atlas.json"
+    path.write_text(__import__("json").dumps({"format": atlas.FORMAT, "lifts": [e]}))
+    (lift,) = atlas.lifts(path)
+    np.testing.assert_allclose(lift.q[0], q0, atol=1e-6)
+    np.testing.assert_allclose(lift.qd[0], 0.0)
+    # The nodes follow the exact motion of the stored jerks.
+    q, qd, qdd = sample(lift.time, lift.q, lift.qd, lift.qdd, lift.jerk, time[-1:] - 1e-12)
+    np.testing.assert_allclose(lift.q[-1], q[0], atol=1e-8)
+    np.testing.assert_allclose(lift.jerk, jerk, rtol=1e-10)
+
+
+def test_the_packaged_atlas_holds_lifts_at_rest_that_start_where_their_features_say():
+    lifts = atlas.lifts()
+    assert len(lifts) >= 16
+    assert {lift.kind for lift in lifts} >= {"none", "open", "closed"}
+    for lift in lifts:
+        assert set(lift.features) == set(atlas.SCALES) - (
+            {"table_top", "table_edge"} if lift.kind == "none" else set())
+        np.testing.assert_allclose(lift.qd[0], 0.0)
+        # Four digits of the jerk keep the end at rest to well within a guess's needs.
+        assert np.abs(lift.qd[-1]).max() < 0.05 and np.abs(lift.qdd[-1]).max() < 0.5
+
+
+def test_a_start_motion_is_stretched_in_time_and_meets_the_new_end_postures_at_rest():
+    n, duration = 30, 2.6
+    lift = atlas.lifts()[0]
+    q0, q1 = lift.q[0] + 0.1, lift.q[-1] - 0.05
+    q, qd, qdd, jerk = atlas.start_motion(lift.time, lift.q, lift.qd, lift.qdd, lift.jerk,
+                                          q0, q1, duration, n)
+    assert q.shape == (n + 1, 5) and jerk.shape == (n, 5)
+    np.testing.assert_allclose(q[0], q0, atol=1e-12)
+    np.testing.assert_allclose(q[-1], q1, atol=2e-3)  # the stored end, integrated, plus the bend
+    np.testing.assert_allclose(qd[[0, -1]], 0.0, atol=0.05)
+    # Halfway through, the motion is the stored one's halfway posture, bent by half the change.
+    t_half = lift.time[-1] / 2
+    mid = sample(lift.time, lift.q, lift.qd, lift.qdd, lift.jerk, np.array([t_half]))[0][0]
+    np.testing.assert_allclose(q[n // 2], mid + 0.1 + 0.5 * (-0.05 - 0.1), atol=1e-9)
+
+
+def test_the_default_solve_starts_from_the_atlas_and_meets_the_task(paper_solution):
+    origin = paper_solution.extra["warm_start"]
+    assert origin["from"] == "library" and origin["used"] and origin["tried"][0] == origin["name"]
+    assert paper_solution.stages[0].name == "warm"
+    assert max(paper_solution.violations.values()) <= 1e-6
+
+
+def test_the_cold_path_reaches_the_atlas_optimum_within_a_percent(paper_solution):
+    """Without the atlas (coarse grid, then the full one) the paper lift lands no lower than 1 %."""
+    from liftsim.ocp.solve import solve
+    from liftsim.scenario import load_scenario
+
+    sc = load_scenario("paper_lift")
+    cold = solve(sc.subject, sc.task, replace(sc.options, atlas_starts=0))
+    assert cold.success, cold.summary()
+    assert not any(s.name == "warm" and s is cold.stages[0] for s in cold.stages)
+    atlas_objective = paper_solution.extra["criterion"]["objective"]
+    cold_objective = cold.extra["criterion"]["objective"]
+    print(f"atlas {atlas_objective:.5f} in {paper_solution.iterations} iterations; "
+          f"cold {cold_objective:.5f} in {cold.iterations}")
+    assert atlas_objective <= cold_objective * 1.01
+    np.testing.assert_allclose(cold.q[[0, -1]], paper_solution.q[[0, -1]], atol=1e-9)
+
+
+def test_an_unknown_guess_name_is_refused():
+    from liftsim.ocp.solve import solve
+    from liftsim.scenario import load_scenario
+
+    sc = load_scenario("paper_lift")
+    with pytest.raises(InputError, match="initial_guess"):
+        solve(sc.subject, sc.task, sc.options, initial_guess="nearest")
+
+
+def test_warm_stages_stop_at_their_budget_and_the_next_start_is_tried(monkeypatch):
+    from liftsim.ocp import solve as solve_module
+    from liftsim.scenario import load_scenario
+
+    monkeypatch.setattr(solve_module, "warm_iteration_budget", lambda intervals: 2)
+    sc = load_scenario("paper_lift")
+    sol = solve_module.solve(sc.subject, sc.task, replace(sc.options, intervals=12))
+    warm = [s for s in sol.stages if s.name == "warm"]
+    # Each budget holds, restoration included (fatrop kept its options).
+    assert len(warm) >= 2 and all(s.iterations <= 3 for s in warm[:2]), sol.stages
+    assert len(sol.extra["warm_start"]["tried"]) == 2
+    assert sol.success, sol.summary()  # the coarse and cold stages take over
+
+
+def test_a_box_that_could_only_leave_the_table_through_the_legs_is_refused_at_once():
+    from liftsim.ocp.solve import solve
+    from liftsim.scenario import load_scenario
+    from liftsim.task import Posture
+
+    sc = load_scenario("paper_lift")
+    # A 0.5 m box under the top, its front 0.5 m past the edge: out only through the legs.
+    task = replace(sc.task, box_width=0.5, table=replace(sc.task.table, front_edge_x=0.25),
+                   start=Posture(box_center=(0.5, 0.15)),
+                   end=Posture(box_center=(0.55, sc.task.table.top_height + 0.15)))
+    with pytest.raises(InfeasibleError, match="through the legs") as err:
+        solve(sc.subject, task, sc.options)
+    assert err.value.constraint == "layout.box_table"
+
+
+@pytest.mark.parametrize("duration", [1.5])
+def test_a_lift_too_fast_to_keep_balance_is_infeasible_by_the_balance_rule(duration):
+    """The paper lift in 1.5 s solves only without the balance rule (issue 19)."""
+    from liftsim.ocp.solve import solve
+    from liftsim.scenario import load_scenario
+
+    sc = load_scenario("paper_lift")
+    sol = solve(sc.subject, replace(sc.task, duration=duration), replace(sc.options, intervals=30))
+    assert sol.status == "infeasible" and not sol.success
+    assert sol.blocking == "balance.stability", sol.message
+    assert "without balance.stability the lift solves" in sol.message
+    assert sol.violations["balance.stability"] > 1e-3
+    # Every other rule holds on the motion it found.
+    others = {k: v for k, v in sol.violations.items()
+              if k not in ("balance.stability", "bounds") and not k.startswith("transcription")}
+    assert max(others.values()) <= 1e-6, others
