@@ -42,44 +42,6 @@ def check_static_strength(subject: Subject, task: Task, dynamics: Dynamics,
                 )
 
 
-#: How far behind the heel the box's rear face may have to go to leave the space
-#: under the table before the task is refused [m]: the legs stand there.
-WAY_OUT_MARGIN = 0.02
-
-
-def check_way_out(task: Task, dynamics: Dynamics, q0: np.ndarray) -> None:
-    """A box under an open table that can only come out through the legs makes the task infeasible.
-
-    A box that starts under the top slab must move back until its front face is
-    behind the edge (less the tolerance) before it can rise. Its rear face is
-    then at ``edge - tolerance - width``. When that lies behind the heel, the
-    box spans the ankle, and the legs, which stand on the feet, are in its way
-    whatever the posture: no motion exists, and a solve would only find that
-    out after many iterations (or tunnel through between its samples on a
-    coarse grid).
-    """
-    table = task.table
-    if table is None or not table.open_below:
-        return
-    p = points_at_rest(dynamics, q0)
-    x, z = p[:, POINT_INDEX["grip"]]
-    front, top = x + task.box_width / 2, z + task.box_height / 2
-    underside = table.top_height - table.thickness
-    exit_front = table.front_edge_x - task.tolerance
-    if front <= exit_front or top > underside + 1e-9:
-        return  # not under the slab
-    rear = exit_front - task.box_width
-    heel = float(p[0, POINT_INDEX["heel"]])
-    if rear < heel - WAY_OUT_MARGIN:
-        raise InfeasibleError(
-            f"the box starts under the table top, its front {front - table.front_edge_x:.2f} m "
-            f"past the edge; to come out before it rises it must move back until its rear "
-            f"face is at x = {rear:.2f} m, behind the heel at x = {heel:.2f} m, through the "
-            "legs. Move the box or the table so that the box starts in front of the edge, "
-            "or use a narrower box",
-            constraint="layout.box_table")
-
-
 def points_at_rest(dynamics: Dynamics, q: np.ndarray) -> np.ndarray:
     """The model's points (x, z) at posture ``q``, (2, points) [m] (columns: POINT_INDEX)."""
     return np.array(dynamics.points(q, np.zeros(5), np.zeros(5))[0])[[0, 2]]

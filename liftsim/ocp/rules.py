@@ -389,12 +389,13 @@ def obstacle_segments(points: dict, par: dict) -> dict[str, tuple]:
     return out
 
 
-def _outside_box(px: ca.SX, pz: ca.SX, bx: ca.SX, bz: ca.SX, hw: ca.SX, hh: ca.SX) -> ca.SX:
+def squared_distance_to_box(px: ca.SX, pz: ca.SX, bx: ca.SX, bz: ca.SX, hw: ca.SX,
+                            hh: ca.SX) -> ca.SX:
     """Squared distance of a point from a level box, zero inside it (C1 everywhere) [m^2]."""
     return (ca.fmax(ca.fabs(px - bx) - hw, 0) ** 2 + ca.fmax(ca.fabs(pz - bz) - hh, 0) ** 2)
 
 
-def _from_segment(px: ca.SX, pz: ca.SX, a: tuple, b: tuple) -> ca.SX:
+def squared_distance_to_segment(px: ca.SX, pz: ca.SX, a: tuple, b: tuple) -> ca.SX:
     """Squared distance of a point from the segment a-b (C1 away from the segment) [m^2]."""
     dx, dz = b[0] - a[0], b[1] - a[1]
     t = ((px - a[0]) * dx + (pz - a[1]) * dz) / (dx**2 + dz**2 + 1e-12)
@@ -424,9 +425,9 @@ class _BodyObstacle(Rule):
             bx, bz, hw, hh = s.box(smp)
             a, b, r = obstacle_segments(smp["points"], s.par)[self.shape]
             ends = [a] if self.shape == "head" else [a, b]
-            sq = [_outside_box(e[0], e[1], bx, bz, hw, hh) for e in ends]
+            sq = [squared_distance_to_box(e[0], e[1], bx, bz, hw, hh) for e in ends]
             if self.shape != "head":
-                sq += [_from_segment(bx + sx * hw, bz + sz * hh, a, b)
+                sq += [squared_distance_to_segment(bx + sx * hw, bz + sz * hh, a, b)
                        for sx in (-1, 1) for sz in (-1, 1)]
             rows = ca.vertcat(*[(d - r**2) / (2 * r) for d in sq])
             out.append(Group(f"layout.{self.switch}", rows, at_node=j == 0, sample=j))

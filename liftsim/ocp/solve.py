@@ -30,7 +30,7 @@ any of this (:mod:`liftsim.ocp.preflight`).
 from __future__ import annotations
 
 import time as _time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -47,13 +47,13 @@ from liftsim.ocp.parameters import parameter_vector
 from liftsim.ocp.preflight import (
     check_body_clearance,
     check_static_strength,
-    check_way_out,
     parameter_values,
     points_at_rest,
 )
 from liftsim.ocp.rules import Structure
 from liftsim.ocp.sensitivity import sensitivity
 from liftsim.ocp.stages import Progress, Stage, StageRunner, WarmStart, violations
+from liftsim.ocp.waypoints import check_exit, through
 from liftsim.options import Options
 from liftsim.solution import Solution
 from liftsim.subject import Subject
@@ -107,6 +107,17 @@ def _motion_of(guess: Solution | atlas.AtlasLift, run: StageRunner) -> tuple[np.
     """Node states and jerks of a known motion on this task's grid, lift time and end postures."""
     return atlas.start_motion(guess.time, guess.q, guess.qd, guess.qdd, guess.jerk, run.q0,
                               run.q1, run.task.duration, run.options.intervals)
+
+
+@dataclass(frozen=True)
+class _Motion:
+    """A start motion of the solve's own (node times, states and interval jerks)."""
+
+    time: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    jerk: np.ndarray
 
 
 def _structure(options: Options, task: Task, subject: Subject, form: str,
@@ -335,8 +346,6 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     q0, q1 = end_postures(subject, task, dynamics, options.contact_tolerance)
     if options.constraints.strength:
         check_static_strength(subject, task, dynamics, q0, q1)
-    if options.constraints.box_table:
-        check_way_out(task, dynamics, q0)
     return _solve_between(subject, task, options, dynamics, q0, q1, progress, initial_guess,
                           cold_fallback, t_build)
 
@@ -353,8 +362,12 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
     """
     values = parameter_values(subject, task, options, dynamics, q0, q1)
     check_body_clearance(options, task, dynamics, values, q0, q1)
+    way_out = check_exit(subject, task, options, dynamics, q0, values["head_axis"])
     params = parameter_vector(values)
     run = StageRunner(subject, task, options, q0, q1, params, progress)
+    via = None
+    if way_out is not None:
+        via = _Motion(*through(q0, way_out[0], q1, task.duration, options.intervals))
     build_time = _time.perf_counter() - t_build
 
     result, origin = None, None
@@ -370,6 +383,12 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
         if stage is not None:
             result = stage if result is None or stage.success else result
             origin = found if origin is None else {**origin, "after": found}
+    if via is not None and use_atlas and not _solved(result) and not run.out_of_time():
+        # The box starts under the table: through the posture that brings it out.
+        stage = _warm_stages(run, dynamics, via)
+        found = {"from": "way out from under the table", "used": stage.success}
+        result = stage if result is None or stage.success else result
+        origin = found if origin is None else {**origin, "after": found}
     coarse_ran = False
     if not _solved(result) and not run.out_of_time():
         guess, found = _coarse_guess(subject, task, options, dynamics, run)
@@ -390,7 +409,7 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
         # on the fine grid a failed solve goes on to find the blocking rule instead.
         result = run.ipopt_retry(result, IPOPT_BUDGET)
     if not result.success and use_atlas and not run.out_of_time():
-        result = _diagnose(run, dynamics, result)
+        result = _diagnose(run, dynamics, result, via)
     return _solution(run, result, dynamics, origin, build_time)
 
 
@@ -413,20 +432,22 @@ def _suspects(run: StageRunner, failed: Stage) -> list[tuple[str, ...]]:
     return first + rest
 
 
-def _diagnose(run: StageRunner, dynamics: Dynamics, failed: Stage) -> Stage:
+def _diagnose(run: StageRunner, dynamics: Dynamics, failed: Stage,
+              via: _Motion | None = None) -> Stage:
     """Which rule blocks a task no start could solve: the answer without it, marked infeasible.
 
     Each suspect family of rules (:data:`BLOCKING_FAMILIES`, the most violated
     at the failed answer first, :data:`DIAGNOSIS_TRIES` of them) is left out in
-    turn, from the nearest atlas lift. The first that lets the lift solve is the
+    turn, from the motion through the way out from under the table (``via``) or
+    else the nearest atlas lift. The first that lets the lift solve is the
     answer: the returned stage holds that motion, with the task's full bounds,
     so the solution's violations (and ``blocking``) show which rule it breaks
     and by how much. If none does, the failed stage is returned as it was.
     """
     guesses = _atlas_guesses(run.subject, run.task, dynamics, run.q0, run.q1, 1)
-    if not guesses:
+    if via is None and not guesses:
         return failed
-    lift = guesses[0][0]
+    lift = via if via is not None else guesses[0][0]
     for family in _suspects(run, failed)[:DIAGNOSIS_TRIES]:
         if run.out_of_time():
             break
