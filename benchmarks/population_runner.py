@@ -364,7 +364,8 @@ def report(out: Path, markdown: bool = False) -> str:
         slow = sorted(records[t], key=lambda r: -r.get("wall_s", 0.0))[:10]
         parts.append(f"{'## ' if markdown else ''}Slowest 10 ({t})")
         rows = [[r["id"], r.get("outcome", "?"), f"{r.get('wall_s', 0):.1f}",
-                 f"{r.get('solver_time_s', 0):.1f}", str(r.get("iterations", "")),
+                 f"{r['solver_time_s']:.1f}" if "solver_time_s" in r else "-",
+                 str(r.get("iterations", "-")),
                  r["description"].split(": ", 1)[1]] for r in slow]
         parts.append(_table(["id", "outcome", "wall [s]", "solver [s]", "iter", "lift"],
                             rows, markdown))
