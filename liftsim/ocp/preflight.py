@@ -75,6 +75,22 @@ def _segment_clearance(a: np.ndarray, b: np.ndarray, centre: np.ndarray,
     return float(sdf.min())
 
 
+#: The lift time at which the smoothing weights apply as given: the paper's [s].
+SMOOTHING_REFERENCE_DURATION = 2.6
+
+
+def smoothing_scale(duration: float) -> float:
+    """What the smoothing weights are multiplied by for a lift of ``duration`` [s].
+
+    Stretching a motion over T multiplies its integral of squared jerk by T^-5
+    and its effort by T, so with fixed weights a 4 s lift was smoothed 1/9 as
+    much, relative to its effort, as the paper's 2.6 s one, and its joints
+    turned three and four times (population benchmark). ``(T / 2.6 s)^4`` keeps
+    the smoothing's share of the criterion independent of the lift time.
+    """
+    return (duration / SMOOTHING_REFERENCE_DURATION) ** 4
+
+
 def parameter_values(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
                      q0: np.ndarray, q1: np.ndarray) -> dict:
     """The task's and the body's parameters by name (see :data:`liftsim.ocp.parameters.PARAMS`)."""
@@ -96,6 +112,8 @@ def parameter_values(subject: Subject, task: Task, options: Options, dynamics: D
         "tolerance": task.tolerance, "strength_flexion": s_f, "strength_extension": s_e,
         "cg_margin": options.cg_margin, "mgh": subject.mass * GRAVITY * subject.height,
         "stability_margin": options.stability_margin, "cg_start_x": cg0[0], "cg_end_z": cg1[2],
-        "height": subject.height, "head_axis": head_axis, "jerk_weight": options.jerk_weight,
-        "jerk_change_weight": options.jerk_change_weight, "body": dynamics.numbers.values,
+        "height": subject.height, "head_axis": head_axis,
+        "jerk_weight": options.jerk_weight * smoothing_scale(task.duration),
+        "jerk_change_weight": options.jerk_change_weight * smoothing_scale(task.duration),
+        "body": dynamics.numbers.values,
     }

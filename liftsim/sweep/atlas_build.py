@@ -7,10 +7,11 @@ The atlas's lifts are drawn from the working population with
 benchmark never uses, so the benchmark measures lifts the atlas has not seen.
 Each is solved with liftsim's defaults, in draw order, starting from the atlas
 built so far (the first ones from the entries already in the file, or cold),
-and kept only when it succeeds and passes the plausibility checks
-(:mod:`liftsim.analysis.plausibility`): a motion no person would make should
-not seed others. The file is written after every kept lift, so an interrupted
-build resumes where it stopped.
+and kept when it succeeds with the body and balance checks of
+:mod:`liftsim.analysis.plausibility` met (a box through the legs should not
+seed others; a joint that turns once more than the smoothness check allows
+still gives a good order of contacts). The file is written after every kept
+lift, so an interrupted build resumes where it stopped.
 
 Kept apart from the atlas itself, which the solver reads: building it needs
 the solver and the population sampler.
@@ -47,8 +48,11 @@ def _entry_of(d: Draw, options: Options) -> tuple[dict | None, str]:
     if not sol.success:
         return None, line
     verdict = check(sol)
-    if not verdict.passed:
-        return None, line + f", implausible ({', '.join(verdict.failed)})"
+    broken = [name for name in verdict.failed if name != "smooth"]
+    if broken:
+        return None, line + f", implausible ({', '.join(broken)})"
+    if verdict.failed:
+        line += " (kept; not smooth)"
     box = sol.box_center
     weakest = min(d.subject().strength_multiplier.as_array())
     feats = atlas.features(d.height, d.mass, d.task(), box[0], box[-1], weakest=weakest)
