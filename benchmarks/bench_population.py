@@ -26,7 +26,7 @@ import sys
 import time
 from pathlib import Path
 
-from population_runner import REPO, Tree, export_revision, report, run_all
+from population_runner import REPO, Tree, export_revision, report, run_all, warm_up
 
 from liftsim.sweep.population import population
 
@@ -52,6 +52,9 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--cache-dir", type=Path, default=None,
                    help="kernel cache per tree under this folder (default: the user's cache, "
                         "as a user runs liftsim)")
+    p.add_argument("--warmup", type=int, default=6,
+                   help="draws solved first per tree, untimed and not counted, to build the "
+                        "kernel cache (default 6; 0: none)")
     p.add_argument("--report-only", type=Path, metavar="DIR",
                    help="print the report of saved results and exit")
     return p.parse_args(argv)
@@ -91,9 +94,15 @@ def main(argv: list[str] | None = None) -> int:
     draws = population(args.seed, args.count)
     print(f"{len(draws)} lifts ({args.count} draws and their twins) x {len(trees)} tree(s): "
           + ", ".join(f"{t.name} = {t.label} ({t.path})" for t in trees), flush=True)
+    cache = args.cache_dir.resolve() if args.cache_dir else None
+
+    def echo(line: str) -> None:
+        print(line, flush=True)
+
+    # Open and closed tables, floor and pallet, twins: the shapes the run will need.
+    warm_up(draws[:args.warmup], trees, out, cache_dir=cache, echo=echo)
     run_all(draws, trees, out, args.time_limit, hard, jobs=args.jobs, resume=args.resume,
-            cache_dir=args.cache_dir.resolve() if args.cache_dir else None,
-            echo=lambda line: print(line, flush=True))
+            cache_dir=cache, echo=echo)
     return _report(out)
 
 

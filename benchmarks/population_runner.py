@@ -85,10 +85,12 @@ def export_revision(ref: str, root: Path) -> Tree:
 
 #: Processes of a C compiler (liftsim compiles its kernels once per problem shape).
 COMPILERS = {"cc", "gcc", "clang", "cc1", "as", "ld", "collect2", "tcc"}
-#: Longest extra wait past the hard limit while the worker compiles kernels [s]:
-#: a kernel takes a minute or two, and a compile killed half-way is lost, so the
-#: next lift would start it again.
+#: Longest extra time a worker gets past the hard limit for building kernels [s]: a
+#: problem shape's kernels take one to two minutes, and a build killed half-way is
+#: lost, so every later lift of that shape would start it again and be killed too.
 BUILD_GRACE = 900.0
+#: How often the parent looks for a compiler in the worker's session [s].
+POLL_S = 2.0
 
 
 def _compiling(session: int) -> bool:
@@ -102,36 +104,30 @@ def _run(cmd: Sequence[str], env: dict[str, str], timeout: float, build_grace: f
          ) -> tuple[int | None, str, float, bool]:
     """Run a command in its own session.
 
+    With ``build_grace``, the time a compiler was seen running counts twice
+    (CasADi writes the C source before the compiler starts) towards an extension
+    of ``timeout``, at most ``build_grace``.
+
     Returns:
-        (exit code or None if killed, output, wall [s], whether it was let run past
-        ``timeout`` because it was compiling kernels).
+        (exit code or None if killed, output, wall [s], whether it built kernels).
     """
     t0 = time.perf_counter()
     proc = subprocess.Popen(list(cmd), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True, env=env, start_new_session=True)
-    code: int | None = None
-    waited = False
-    try:
-        out, _ = proc.communicate(timeout=timeout)
-        code = proc.returncode
-    except subprocess.TimeoutExpired:
-        out = None
-        while build_grace > 0 and time.perf_counter() - t0 < timeout + build_grace:
-            if not _compiling(proc.pid):
+    building = 0.0
+    while True:
+        try:
+            out, _ = proc.communicate(timeout=POLL_S if build_grace > 0 else timeout)
+            return proc.returncode, out, time.perf_counter() - t0, building > 0
+        except subprocess.TimeoutExpired:
+            if build_grace > 0 and _compiling(proc.pid):
+                building += POLL_S
+            if time.perf_counter() - t0 > timeout + min(build_grace, 2 * building):
                 break
-            waited = True
-            try:
-                out, _ = proc.communicate(timeout=10.0)
-                code = proc.returncode
-                break
-            except subprocess.TimeoutExpired:
-                continue
-        if out is None:
-            # Its own process group: the worker and any compiler it started, nothing else.
-            os.killpg(proc.pid, signal.SIGKILL)
-            out, _ = proc.communicate()
-            code = None
-    return code, out, time.perf_counter() - t0, waited
+    # Its own process group: the worker and any compiler it started, nothing else.
+    os.killpg(proc.pid, signal.SIGKILL)
+    out, _ = proc.communicate()
+    return None, out, time.perf_counter() - t0, building > 0
 
 
 def _result_line(output: str) -> dict[str, Any]:
@@ -155,9 +151,12 @@ def plausibility(solution: Path, urdf: Path) -> dict[str, Any] | None:
 
 
 def run_case(draw: Draw, tree: Tree, out: Path, time_limit: float, hard_limit: float,
-             cache_dir: Path | None = None) -> dict[str, Any]:
-    """Solve one draw in a fresh process of one tree; the record to store."""
-    folder = out / tree.name / draw.id
+             cache_dir: Path | None = None, folder: Path | None = None) -> dict[str, Any]:
+    """Solve one draw in a fresh process of one tree; the record to store.
+
+    ``time_limit`` 0 means none; ``folder`` defaults to ``out/<tree>/<id>``.
+    """
+    folder = folder or out / tree.name / draw.id
     folder.mkdir(parents=True, exist_ok=True)
     case = folder / "case.json"
     case.write_text(json.dumps({"id": draw.id, "inputs": draw.inputs()}, indent=1))
@@ -179,7 +178,7 @@ def run_case(draw: Draw, tree: Tree, out: Path, time_limit: float, hard_limit: f
                             "message": f"no result line (exit {code}): {output[-300:]}"}
     record["wall_s"] = wall
     if waited:
-        record["waited_for_build"] = True
+        record["compiled"] = True
     if record.get("liftsim_file") and not str(record["liftsim_file"]).startswith(
             str(tree.path.resolve())):
         record |= {"outcome": "crashed", "success": False,
@@ -207,6 +206,25 @@ def load_records(path: Path) -> list[dict[str, Any]]:
         except json.JSONDecodeError:
             continue
     return out
+
+
+def warm_up(draws: Sequence[Draw], trees: Sequence[Tree], out: Path,
+            cache_dir: Path | None = None, echo: Callable[[str], None] = print) -> None:
+    """Solve a few draws per tree untimed, so that their kernels are built and cached.
+
+    liftsim compiles a problem shape's kernels once (a minute or more each) and the
+    time limit runs during the build, so on an empty cache the first lifts would
+    stop at the limit for that alone. A user's cache is warm after the first lifts;
+    these records go to ``warmup.jsonl``, not into the statistics.
+    """
+    for t in trees:
+        for d in draws:
+            record = run_case(d, t, out, 0.0, 3600.0, cache_dir,
+                              folder=out / t.name / "warmup" / d.id)
+            with (out / t.name / "warmup.jsonl").open("a") as fh:
+                fh.write(json.dumps(record) + "\n")
+            build = record.get("build_time_s", 0.0)
+            echo(f"[warm-up] {t.name:8s} {_line(record)}  build {build:.0f} s")
 
 
 def run_all(draws: Sequence[Draw], trees: Sequence[Tree], out: Path, time_limit: float,
@@ -313,9 +331,8 @@ def summary_rows(records: Sequence[dict[str, Any]]) -> list[tuple[str, str]]:
         ("iterations med/p95/max", _stats(r.get("iterations") for r in ran)),
         ("build time [s] med/p95/max", _stats(r.get("build_time_s") for r in ran)),
         ("whole process [s] med/p95/max", _stats(r.get("wall_s") for r in ran)),
-        ("  lifts that built kernels (> 5 s)",
-         str(sum((r.get("build_time_s") or 0) > 5 or bool(r.get("waited_for_build"))
-                 for r in ran))),
+        ("  lifts that compiled kernels",
+         str(sum((r.get("build_time_s") or 0) > 5 or bool(r.get("compiled")) for r in ran))),
         ("plausible (of solved)", _share(sum(p["passed"] for p in plaus), len(plaus))),
         ("  failing checks", _top(Counter(f for p in plaus for f in p["failed"]))),
         ("dense layout violation [mm] med/max",

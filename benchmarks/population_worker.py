@@ -2,7 +2,7 @@
 
 Usage (the parent, ``benchmarks/bench_population.py``, runs it)::
 
-    python population_worker.py solve TREE CASE.json OUT_DIR TIME_LIMIT
+    python population_worker.py solve TREE CASE.json OUT_DIR TIME_LIMIT   (0: none)
     python population_worker.py post TREE CASE.json OUT_DIR
 
 ``solve`` imports liftsim from the source tree TREE (first on ``sys.path``),
@@ -59,7 +59,8 @@ def _stopped_by_limit(solution, time_limit: float) -> bool:
             return True
     # fatrop takes no limit and stops only after its stage: a failed stage that ran
     # past the limit was stopped by it as far as the user can tell.
-    return solution.status == "iteration_limit" and solution.solve_time_s >= time_limit
+    return (time_limit > 0 and solution.status == "iteration_limit"
+            and solution.solve_time_s >= time_limit)
 
 
 def solve(tree: str, case_path: str, out: str, time_limit: float) -> dict:
@@ -73,7 +74,7 @@ def solve(tree: str, case_path: str, out: str, time_limit: float) -> dict:
     try:
         subject = liftsim.Subject(**case["inputs"]["subject"])
         task = _task(liftsim, case["inputs"]["task"])
-        options = liftsim.Options(time_limit=time_limit)
+        options = liftsim.Options(time_limit=time_limit if time_limit > 0 else None)
     except liftsim.InputError as exc:
         return record | {"outcome": "invalid", "status": "invalid", "success": False,
                          "message": str(exc)[:300]}
