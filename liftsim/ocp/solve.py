@@ -74,8 +74,14 @@ BLOCKING_FAMILIES: tuple[tuple[str, ...], ...] = (
     ("layout.box_head", "layout.box_trunk", "layout.box_thigh", "layout.box_shin"),
     ("other.cg_behind", "other.cg_above"),
 )
-#: Families tried before a failed solve gives up naming the blocking rule.
-DIAGNOSIS_TRIES = 3
+#: Single families tried before a failed solve gives up naming the blocking rule;
+#: then balance and the body outline together (:data:`JOINT_FAMILY`).
+DIAGNOSIS_TRIES = 2
+#: Balance and the body outline left out together: a box that must pass close in
+#: front of the legs can need both (a 7.7 kg box from under a 1.28 m table in
+#: 1.7 s solved without both and with either, never with both on).
+JOINT_FAMILY = ("balance.stability", "layout.box_head", "layout.box_trunk",
+                "layout.box_thigh", "layout.box_shin")
 #: What a row's violation is measured in, by group.
 UNITS = {"balance.stability": "moment about the foot's edge / (m g H)",
          "kinetic.strength": "moment / strength - 1",
@@ -429,15 +435,15 @@ def _suspects(run: StageRunner, failed: Stage) -> list[tuple[str, ...]]:
     first = [f for f in on if f in BLOCKING_FAMILIES[:2]]
     rest = sorted((f for f in on if f not in first),
                   key=lambda family: -max(worst.get(g, 0.0) for g in family))
-    return first + rest
+    joint = [JOINT_FAMILY] if cons.stability and cons.box_thigh else []
+    return (first + rest)[:DIAGNOSIS_TRIES] + joint
 
 
 def _diagnose(run: StageRunner, dynamics: Dynamics, failed: Stage,
               via: _Motion | None = None) -> Stage:
     """Which rule blocks a task no start could solve: the answer without it, marked infeasible.
 
-    Each suspect family of rules (:data:`BLOCKING_FAMILIES`, the most violated
-    at the failed answer first, :data:`DIAGNOSIS_TRIES` of them) is left out in
+    Each suspect family of rules (:func:`_suspects`) is left out in
     turn, from the motion through the way out from under the table (``via``) or
     else the nearest atlas lift. The first that lets the lift solve is the
     answer: the returned stage holds that motion, with the task's full bounds,
@@ -448,7 +454,7 @@ def _diagnose(run: StageRunner, dynamics: Dynamics, failed: Stage,
     if via is None and not guesses:
         return failed
     lift = via if via is not None else guesses[0][0]
-    for family in _suspects(run, failed)[:DIAGNOSIS_TRIES]:
+    for family in _suspects(run, failed):
         if run.out_of_time():
             break
         stage = _warm_stages(run, dynamics, lift, relax=family)
@@ -458,6 +464,9 @@ def _diagnose(run: StageRunner, dynamics: Dynamics, failed: Stage,
         full = replace(stage, lbg=lbg, ubg=ubg)
         broken = {g: v for g, v in violations(full, run.params).items() if g in family}
         rule = max(broken, key=broken.get)
+        if broken[rule] <= 1e-6:
+            # Solved with every rule met after all: a start the cascade lacked.
+            return full
         message = (f"infeasible: without {' and '.join(family)} the lift solves, and it "
                    f"then breaks {rule} by {broken[rule]:.3g} ({UNITS.get(rule, '-')}); "
                    "no motion found keeps every rule")

@@ -42,6 +42,9 @@ _POINTS = ("grip", "ankle", "knee", "hip", "shoulder", "head")
 #: beyond heel or toe [m]: the check refuses only what the solver could not do,
 #: and the paper's lift leaves the table touching the trunk at the underside.
 LENIENCY = 0.005
+#: Points along a capsule's core whose distance from the box is kept: 8 pieces,
+#: shorter than any box (the trunk's core is about 0.3 H).
+_ALONG = tuple(np.linspace(0.0, 1.0, 9))
 #: IK starts: squat- and stoop-like branches, leaning back and upright [rad].
 _STARTS_DEG = ((10, 60, 60, 30, 20), (0, 10, 90, 10, 10), (15, 110, 110, 50, 30),
                (0, 0, 0, 0, 0), (20, 90, 100, 60, 10), (-10, 20, 40, 80, 60))
@@ -64,7 +67,11 @@ def _exit_solver(dynamics: Dynamics, shapes: tuple[str, ...]) -> ca.Function:
     segments = obstacle_segments(points, {"height": height, "head_axis": head_axis})
     for shape in shapes:
         a, b, r = segments[shape]
-        ends = [a] if shape == "head" else [a, b]
+        # The OCP's rows (ends and box corners) see no overlap of a segment that
+        # crosses the box whole, which no continuous motion from a clear start
+        # reaches but a posture search can: points along the core close that gap.
+        ends = [a] if shape == "head" else [
+            (a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1])) for u in _ALONG]
         sq = [squared_distance_to_box(e[0], e[1], x, z, w / 2, h / 2) for e in ends]
         if shape != "head":
             sq += [squared_distance_to_segment(x + sx * w / 2, z + sz * h / 2, a, b)
@@ -116,7 +123,7 @@ def exit_posture(subject: Subject, task: Task, options: Options, dynamics: Dynam
     if z_hi < z_lo:
         raise LookupError("the box is taller than the space under the top")
     params = [exit_x, w, h, task.load, subject.height, head_axis, *feet, *q0]
-    n_rows = 4 + sum(1 if s == "head" else 6 for s in shapes)
+    n_rows = 4 + sum(1 if s == "head" else len(_ALONG) + 4 for s in shapes)
     # Inside the box's height band a point's distance from it does not depend on the
     # height, so the solver cannot climb out of a low start: start at several heights.
     for z0 in (z_hi, (z_lo + z_hi) / 2, float(np.clip(grip[1], z_lo, z_hi))):

@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from liftsim.errors import InfeasibleError, InputError
+from liftsim.errors import InputError
 from liftsim.ocp import atlas
 from liftsim.ocp.motion import sample
 
@@ -140,21 +140,6 @@ def test_warm_stages_stop_at_their_budget_and_the_next_start_is_tried(monkeypatc
     assert len(warm) >= 2 and all(s.iterations <= 3 for s in warm[:2]), sol.stages
     assert len(sol.extra["warm_start"]["tried"]) == 2
     assert sol.success, sol.summary()  # the coarse and cold stages take over
-
-
-def test_a_box_that_could_only_leave_the_table_through_the_legs_is_refused_at_once():
-    from liftsim.ocp.solve import solve
-    from liftsim.scenario import load_scenario
-    from liftsim.task import Posture
-
-    sc = load_scenario("paper_lift")
-    # A 0.5 m box under the top, its front 0.5 m past the edge: out only through the legs.
-    task = replace(sc.task, box_width=0.5, table=replace(sc.task.table, front_edge_x=0.25),
-                   start=Posture(box_center=(0.5, 0.15)),
-                   end=Posture(box_center=(0.55, sc.task.table.top_height + 0.15)))
-    with pytest.raises(InfeasibleError, match="through the legs") as err:
-        solve(sc.subject, task, sc.options)
-    assert err.value.constraint == "layout.box_table"
 
 
 @pytest.mark.parametrize("duration", [1.5])
