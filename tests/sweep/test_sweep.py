@@ -292,11 +292,13 @@ def test_warm_starts_are_deterministic_and_start_from_earlier_cases(tmp_path, se
         sources[c] or "" for c in table["case_id"]]
     # The source is fixed by the sweep, not by completion order: same table on 2 workers.
     assert_same_table(pool.table, table)
-    # The problem is not convex: a warm start may end in another local optimum. With
-    # the balanced start posture one warm case ends at 1.45 s against 0.91 s cold.
+    # The problem is not convex: a warm start may end in another local optimum, but
+    # not more than 1 % above the cold one (issue 19; it once ended at 1.45 s
+    # against 0.91 s cold). A lower one is fine.
     cold = sequential_run.table
     assert list(table["case_id"]) == list(cold["case_id"])
-    assert table["effort"].to_numpy() == pytest.approx(cold["effort"].to_numpy(), rel=1.0)
+    warm_effort, cold_effort = table["effort"].to_numpy(), cold["effort"].to_numpy()
+    assert (warm_effort <= cold_effort * 1.01).all(), list(zip(warm_effort, cold_effort))
     # A folder of warm results is not resumed cold (the case ids cannot tell them apart).
     with pytest.raises(InputError, match="warm_start"):
         run_sweep(six(), tmp_path / "inline", workers=0, progress=False)
