@@ -132,10 +132,13 @@ class Options:
             units of 1000 rad/s^3) added to the criterion [-]; it makes the motion
             smooth and determines the arms, which the effort barely fixes; 0 is
             the paper's pure criterion. The solution reports the effort alone.
-            The default, 10, is the smallest weight tried (0.01 to 30) with which
-            every joint of the paper lifts turns at most twice: on the table lift
-            it costs 17 % effort over 0.01 and lowers the peak moment/strength of
-            every leg joint (docs/smoothing.md)
+            It applies as given to a 2.6 s lift and scales with (T / 2.6 s)^4
+            (:func:`liftsim.ocp.preflight.smoothing_scale`). The default, 30: on
+            ten lifts of the population sample (seed 7) 5 of 8 solved lifts
+            passed the independent plausibility check, against 3 of 7 at 10 (and
+            1 of 7 at 10 without the time scale), for 6 % more effort (median);
+            10 was the smallest weight with which the paper lifts turn each joint
+            at most twice (docs/smoothing.md)
         jerk_change_weight: weight of the integral of the squared change of the
             jerk from one interval to the next (same units) [-]; it damps the
             node-to-node zig-zag a piecewise-constant jerk allows; 0 turns it off
@@ -158,8 +161,9 @@ class Options:
             the pass is skipped there
         atlas_starts: how many of the atlas's nearest solved lifts
             (:mod:`liftsim.ocp.atlas`) a solve without a guess of the caller's
-            starts from in turn, before the coarse and cold stages; 0: none, the
-            cold path only
+            starts from in turn, before the start through the way out from under
+            the table and the coarse and cold stages; 0: neither of these
+            starts, the coarse and cold stages only
         verbose: print the solver's iteration log
     """
 
@@ -173,7 +177,7 @@ class Options:
     max_iterations: int = 1000
     time_limit: float | None = None
     tolerance: float = 1e-8
-    jerk_weight: float = 10.0
+    jerk_weight: float = 30.0
     jerk_change_weight: float = 0.0
     criterion: str = "effort"
     continuation: bool = True

@@ -383,13 +383,21 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
         origin["used"] = result.success
         if not (result.success or cold_fallback):
             return _solution(run, result, dynamics, origin, build_time)
+        if result.success and (initial_guess.task != task or initial_guess.subject != subject):
+            # A neighbour's optimum can lead to another local optimum than the atlas's
+            # start (a sweep case ended 1.4 % above its cold solve): the better of both.
+            other, found = _from_atlas(run, dynamics, 1)
+            if other is not None and other.success and (other.stats.objective
+                                                          < result.stats.objective):
+                result, origin = other, {**origin, "used": False, "after": found}
     # Some stage always runs, even past the time limit (its answer is reported as stopped).
     if use_atlas and not _solved(result) and not run.out_of_time():
         stage, found = _from_atlas(run, dynamics, options.atlas_starts)
         if stage is not None:
             result = stage if result is None or stage.success else result
             origin = found if origin is None else {**origin, "after": found}
-    if via is not None and use_atlas and not _solved(result) and not run.out_of_time():
+    if (via is not None and use_atlas and options.atlas_starts > 0 and not _solved(result)
+            and not run.out_of_time()):
         # The box starts under the table: through the posture that brings it out.
         stage = _warm_stages(run, dynamics, via)
         found = {"from": "way out from under the table", "used": stage.success}
@@ -444,8 +452,8 @@ def _diagnose(run: StageRunner, dynamics: Dynamics, failed: Stage,
     """Which rule blocks a task no start could solve: the answer without it, marked infeasible.
 
     Each suspect family of rules (:func:`_suspects`) is left out in
-    turn, from the motion through the way out from under the table (``via``) or
-    else the nearest atlas lift. The first that lets the lift solve is the
+    turn, from the nearest atlas lift (else the motion through the way out from
+    under the table, ``via``). The first that lets the lift solve is the
     answer: the returned stage holds that motion, with the task's full bounds,
     so the solution's violations (and ``blocking``) show which rule it breaks
     and by how much. If none does, the failed stage is returned as it was.
@@ -453,7 +461,7 @@ def _diagnose(run: StageRunner, dynamics: Dynamics, failed: Stage,
     guesses = _atlas_guesses(run.subject, run.task, dynamics, run.q0, run.q1, 1)
     if via is None and not guesses:
         return failed
-    lift = via if via is not None else guesses[0][0]
+    lift = guesses[0][0] if guesses else via
     for family in _suspects(run, failed):
         if run.out_of_time():
             break
@@ -486,6 +494,11 @@ def _solution(run: StageRunner, result: Stage, dynamics: Dynamics, origin: dict 
               build_time: float) -> Solution:
     """The :class:`Solution` of a solve's last stage."""
     subject, task, options, params = run.subject, run.task, run.options, run.params
+    if run.stats and result.stats is not run.stats[-1]:
+        # An earlier stage's answer is kept (the better of two starts): it is the
+        # solve's last word, its cost already counted.
+        run.stats.append(replace(result.stats, name=result.stats.name + "-kept", iterations=0,
+                                 solve_time_s=0.0, build_time_s=0.0))
     problem, w = result.problem, result.w
     nodes = problem.unpack(w)
     X = np.hstack([nodes["q"], nodes["qd"], nodes["qdd"]]).T

@@ -113,7 +113,7 @@ def test_solve_writes_json_and_csv(tmp_path, capsys, paper_solution):
     summary = out.strip().splitlines()
     assert len(summary) == 1 and summary[0].startswith("paper_lift: success: effort ")
     assert "iterations" in summary[0] and "solve" in summary[0]
-    assert "stage smooth" in err and "stage full" in err  # progress on stderr
+    assert "stage warm" in err  # progress on stderr (from the atlas's nearest lift)
     data = json.loads((out_dir / "solution.json").read_text())
     assert data["success"] is True and data["status"] == "success"
     assert data["joint_names"] == list(JOINT_NAMES)

@@ -179,5 +179,4 @@ def test_the_pure_criterion_is_one_switch_away(smooth_solution, pure_solution):
 
 def test_the_pure_criterion_skips_the_coarse_first_pass(pure_solution):
     # Without smoothing the coarse motion led to higher optima (Options.coarse_intervals).
-    assert [s.name for s in pure_solution.stages] == ["smooth", "full"]
-    assert "warm_start" not in pure_solution.extra
+    assert not any(s.name.startswith("coarse-") for s in pure_solution.stages)

@@ -119,10 +119,10 @@ def test_paper_scenarios_solve_from_defaults(name, request):
     assert sol.success, sol.summary()
     assert sol.options.intervals == 50
     assert sol.q.shape == (51, 5) and sol.jerk.shape == (50, 5)
-    # No guess of the user's: the cold stages on the coarse grid, then the full grid from it
-    assert [s.name for s in sol.stages][:2] == ["coarse-smooth", "coarse-full"]
-    assert sol.stages[2].name == "warm" and sol.stages[2].variables > sol.stages[0].variables
-    assert sol.extra["warm_start"] == {"from": "coarse grid", "intervals": 15, "used": True}
+    # No guess of the user's: from the nearest lift of the atlas
+    assert sol.stages[0].name == "warm"
+    origin = sol.extra["warm_start"]
+    assert origin["from"] == "library" and origin["used"] and origin["name"] in origin["tried"]
     assert all(s.iterations > 0 for s in sol.stages)
     assert np.isfinite(sol.effort) and sol.effort > 0
 
@@ -131,10 +131,15 @@ def test_the_coarse_first_pass_lands_no_worse_than_one_grid(paper_solution):
     from liftsim.ocp.solve import solve
 
     sc = load_scenario(PAPER_TOML)
-    one = solve(sc.subject, sc.task, replace(sc.options, coarse_intervals=0))
+    cold = replace(sc.options, atlas_starts=0)
+    first = solve(sc.subject, sc.task, cold)
+    assert [s.name for s in first.stages][:2] == ["coarse-smooth", "coarse-full"]
+    assert first.stages[2].name == "warm" and first.stages[2].variables > first.stages[0].variables
+    assert first.extra["warm_start"] == {"from": "coarse grid", "intervals": 15, "used": True}
+    one = solve(sc.subject, sc.task, replace(cold, coarse_intervals=0))
     assert one.success and [s.name for s in one.stages] == ["smooth", "full"]
-    coarse, single = (s.extra["criterion"]["objective"] for s in (paper_solution, one))
-    print(f"criterion coarse first {coarse:.6f} ({paper_solution.iterations} iterations), "
+    coarse, single = (s.extra["criterion"]["objective"] for s in (first, one))
+    print(f"criterion coarse first {coarse:.6f} ({first.iterations} iterations), "
           f"one grid {single:.6f} ({one.iterations})")
     assert coarse <= single * (1 + 1e-3)
     # the paper's rules hold on the fine grid whichever way it started
@@ -151,7 +156,7 @@ def test_stage_statistics_are_reported(paper_solution):
     assert stages[-1].objective == pytest.approx(criterion["objective"], rel=1e-12)
     assert criterion["effort"] == pytest.approx(paper_solution.effort, rel=1e-12)
     assert criterion["objective"] >= paper_solution.effort
-    assert stages[-1].variables > stages[0].variables  # the full stage adds the weights
+    assert stages[-1].variables > 0 and stages[-1].constraints > 0
 
 
 # -- the box and the table ------------------------------------------------------------------------
@@ -401,8 +406,8 @@ def test_without_layout_and_other_constraints(paper_relaxed_solution, paper_solu
                 or cons.box_head or cons.box_trunk or cons.box_thigh)
     assert not (cons.cg_behind or cons.cg_above)
     assert cons.strength and cons.range_of_motion
-    # nothing to continue from: one full stage on the coarse grid, then the fine grid
-    assert [s.name for s in sol.stages] == ["coarse-full", "warm"]
+    # from the nearest atlas lift: its motion meets the relaxed rules at once
+    assert sol.stages[0].name == "warm" and sol.extra["warm_start"]["used"]
     assert not any(k.startswith(("layout.", "other.")) for k in sol.violations)
     assert sol.max_violation <= TOL
     # A relaxation of the full problem: its criterion (effort and smoothing) is lower.

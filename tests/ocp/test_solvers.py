@@ -21,8 +21,9 @@ N = 25
 
 def _options(solver: str, **changes):
     sc = load_scenario(PAPER_TOML)
+    # The cold stages (no atlas start): the solvers are compared on them.
     return sc, replace(sc.options, intervals=N, constraints=Constraints.paper(), solver=solver,
-                       **changes)
+                       atlas_starts=0, **changes)
 
 
 @pytest.fixture(scope="module")
