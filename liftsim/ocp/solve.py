@@ -424,6 +424,9 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
         result = run.ipopt_retry(result, IPOPT_BUDGET)
     if not result.success and use_atlas and not run.out_of_time():
         result = _diagnose(run, dynamics, result, via)
+    if not result.success and use_atlas and run.out_of_time() and result.stats.name != "time-limit":
+        result = run.stop(result, "time limit reached: no start solved the task in time, and "
+                                  "the rule that blocks it was not found")
     return _solution(run, result, dynamics, origin, build_time)
 
 
