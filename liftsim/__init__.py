@@ -12,6 +12,7 @@ beside them. The core imports fast; meshcat, matplotlib, pandas and dask load
 only when used.
 """
 
+from liftsim._version import __version__
 from liftsim.body.model import JOINT_NAMES, POINT_NAMES, HumanModel, load_model, render_urdf
 from liftsim.errors import InfeasibleError, InputError, LiftsimError, ModelError, SolverError
 from liftsim.ocp.solve import solve
@@ -20,8 +21,6 @@ from liftsim.scenario import Scenario, load_scenario, packaged_scenarios
 from liftsim.solution import Solution
 from liftsim.subject import PerJoint, Subject
 from liftsim.task import Posture, Table, Task
-
-__version__ = "0.2.0"
 
 __all__ = [
     "JOINT_NAMES",

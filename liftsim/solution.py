@@ -277,7 +277,7 @@ class Solution:
             "ratio", "box_center", "cg", "knee", "l5s1_moment", "l5s1_compression",
             "l5s1_shear", "cop_x", "joint_forces")}
         # Imported here: the package imports solution at start-up.
-        from liftsim import __version__
+        from liftsim._version import __version__
 
         return {
             "schema_version": SCHEMA_VERSION, "name": self.name,

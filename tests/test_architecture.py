@@ -43,9 +43,12 @@ def _imports(module: str) -> set[str]:
 
 
 def _graph() -> dict[str, set[str]]:
-    # A package's __init__ re-exports its children; an edge to it from inside the
-    # package is the child's own business, so only imports between modules count.
-    return {m: {d for d in _imports(m) if not m.startswith(d + ".")} for m in _modules()}
+    # A subpackage's __init__ re-exports its children; an edge to it from inside the
+    # subpackage is the child's own business, so only imports between modules count.
+    # The top package is not such a parent: a module that imports ``liftsim`` itself
+    # (its version, say) closes a circle through liftsim/__init__.py.
+    return {m: {d for d in _imports(m) if d == "liftsim" or not m.startswith(d + ".")}
+            for m in _modules()}
 
 
 def test_the_import_graph_has_no_cycle():

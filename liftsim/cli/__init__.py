@@ -17,7 +17,7 @@ import traceback
 from collections.abc import Sequence
 from typing import NoReturn
 
-from liftsim import __version__
+from liftsim._version import __version__
 from liftsim.cli import cache, demo, export, init, model, plot, report, solve, sweep, view
 from liftsim.cli._exit import EXIT_ERROR, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_SOLVER
 from liftsim.errors import InfeasibleError, InputError, LiftsimError, ModelError, SolverError

@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from liftsim import __version__
 from liftsim._optional import require
 from liftsim._process import pid_alive
+from liftsim._version import __version__
 from liftsim.body.model import JOINT_NAMES
 from liftsim.errors import InputError
 from liftsim.plots.sweep import heatmap
