@@ -12,7 +12,7 @@ beside them. The core imports fast; meshcat, matplotlib, pandas and dask load
 only when used.
 """
 
-from liftsim._version import __version__
+from liftsim._version import __version__ as __version__
 from liftsim.body.model import JOINT_NAMES, POINT_NAMES, HumanModel, load_model, render_urdf
 from liftsim.errors import InfeasibleError, InputError, LiftsimError, ModelError, SolverError
 from liftsim.ocp.solve import solve
