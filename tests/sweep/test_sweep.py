@@ -298,7 +298,8 @@ def test_warm_starts_are_deterministic_and_start_from_earlier_cases(tmp_path, se
     cold = sequential_run.table
     assert list(table["case_id"]) == list(cold["case_id"])
     warm_effort, cold_effort = table["effort"].to_numpy(), cold["effort"].to_numpy()
-    assert (warm_effort <= cold_effort * 1.01).all(), list(zip(warm_effort, cold_effort, strict=True))
+    pairs = list(zip(warm_effort, cold_effort, strict=True))
+    assert (warm_effort <= cold_effort * 1.01).all(), pairs
     # A folder of warm results is not resumed cold (the case ids cannot tell them apart).
     with pytest.raises(InputError, match="warm_start"):
         run_sweep(six(), tmp_path / "inline", workers=0, progress=False)
