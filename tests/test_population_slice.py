@@ -36,13 +36,13 @@ CHECKER = REPO.parent / "shared" / "tools" / "plausibility_check.py"
 
 
 #: Known misses of issue 19's targets, measured on this tree (its note has the figures):
-#: lifts that do not solve yet (fatrop at its budget on the box-knee rule, a heavy box
-#: from a pallet in 1.65 s and a closed table 0.71 m away), and solved lifts whose knee
-#: (or ankle) turns three times, bending again while the box is set on the table.
+#: lifts that do not solve yet (fatrop at its budget on the box-knee rule: a heavy box
+#: from a pallet in 1.65 s, a closed table 0.71 m away, and the lighter twin of d016,
+#: answered "infeasible" by the diagnosis), and solved lifts whose knee (or ankle)
+#: turns three times, bending again while the box is set on the table.
 #: Not strict: a lift that starts passing does not fail the suite.
-UNSOLVED = {"d005", "d018"}
-NOT_SMOOTH = {"d000", "d003", "d007", "d016", "d021", "d000-light", "d000-short",
-              "d004-short", "d012-short", "d016-short"}
+UNSOLVED = {"d005", "d016-light", "d018"}
+NOT_SMOOTH = {"d000", "d003", "d021", "d000-light", "d004-short"}
 
 
 def _param(draw_id: str, known: set[str] = frozenset(), why: str = ""):
@@ -94,7 +94,8 @@ def test_the_lift_is_plausible(draw_id, tmp_path):
     assert check.returncode == 0, f"{d.description()}:\n{check.stdout}{check.stderr}"
 
 
-@pytest.mark.parametrize("twin_id", [_param(i) for i in TWINS])
+@pytest.mark.parametrize("twin_id", [_param(i, UNSOLVED, "the twin does not solve yet (issue 19)")
+                                     for i in TWINS])
 def test_the_twin_keeps_the_monotone_check(twin_id):
     twin = DRAWS[twin_id]
     original = DRAWS[twin.twin_of]

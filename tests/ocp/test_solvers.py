@@ -109,7 +109,8 @@ def test_iteration_limit_and_time_limit_are_obeyed():
     sol = solve(sc.subject, sc.task, options, progress=lines.append)
     assert not sol.success and sol.status == "iteration_limit"
     assert any(": iteration 0," in line for line in lines)  # IPOPT reports every iteration
-    assert len(sol.stages) == 1  # stopped in the first stage, nothing after it
+    # stopped in the first stage, nothing after it but the record of why
+    assert [s.name for s in sol.stages] == ["smooth", "time-limit"]
 
 
 def test_fatrop_stops_after_its_stage_at_the_time_limit():
