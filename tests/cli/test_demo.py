@@ -33,7 +33,7 @@ def test_cli_demo_writes_the_folder(tmp_path, capsys):
     assert main(["demo", "--out", str(out), "--intervals", "20"]) == EXIT_OK
     printed = capsys.readouterr().out
     assert "[1/2] solving paper_lift" in printed and "[2/2] solving paper_lift_no_table" in printed
-    assert "stage full" in printed, "per-stage progress is shown"
+    assert "stage warm" in printed, "per-stage progress is shown"
     names = {"paper_lift.json", "paper_lift.csv", "paper_lift_no_table.json",
              "paper_lift_no_table.csv", "playback.html", "summary.txt",
              "paper_lift_report.html", "paper_lift_no_table_report.html"}
