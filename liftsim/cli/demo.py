@@ -19,6 +19,7 @@ from typing import Any
 from liftsim.analysis.compare import comparison, format_table
 from liftsim.cli._common import check_output_folder, int_in
 from liftsim.cli._exit import EXIT_OK, EXIT_SOLVER
+from liftsim.ocp import cache, kernels
 from liftsim.ocp.iterations import is_iteration
 from liftsim.ocp.solve import solve
 from liftsim.plots.sticks import save_all
@@ -30,6 +31,9 @@ from liftsim.viewer.playback import to_html
 #: The demo's cases: scenario file stem and the label used in figures.
 CASES = (("paper_lift", "with box-table constraint"),
          ("paper_lift_no_table", "without box-table constraint"))
+#: Seconds to the first case's solution with an empty kernel cache, by the level
+#: the kernels are first built at (benchmarks/bench_fresh_cache.py, 2 cores).
+FIRST_SOLVE_S = {"-O0": 15, "-O1": 60}
 
 @dataclass
 class DemoResult:
@@ -70,15 +74,17 @@ def run_demo(out: str | Path = "liftsim-demo", intervals: int | None = None,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     solutions, labels, files = [], [], []
+    hint = _first_build_hint()
     for k, (name, label) in enumerate(CASES, start=1):
         scenario = load_scenario(name)
         options = scenario.options if intervals is None else replace(scenario.options,
                                                                      intervals=intervals)
-        hint = "; building the problem first, ~10-30 s" if k == 1 else ""
-        say(f"[{k}/{len(CASES)}] solving {name} ({label}, {options.intervals} intervals){hint}")
+        say(f"[{k}/{len(CASES)}] solving {name} ({label}, {options.intervals} intervals)"
+            + (hint if k == 1 else ""))
         t0 = time.perf_counter()
-        sol = solve(scenario.subject, scenario.task, options,
-                    progress=_stage_lines(say) if progress else None)
+        with kernels.reporting(lambda line: say("      " + line)):
+            sol = solve(scenario.subject, scenario.task, options,
+                        progress=_stage_lines(say) if progress else None)
         sol.extra["name"] = label
         sol.extra["created_at"] = now_iso()
         say(f"      {sol.summary()} ({time.perf_counter() - t0:.1f} s in all)")
@@ -102,6 +108,21 @@ def run_demo(out: str | Path = "liftsim-demo", intervals: int | None = None,
     for path in files:
         say(f"  {path}")
     return DemoResult(solutions, labels, files)
+
+
+def _first_build_hint() -> str:
+    """What the first solve builds first, and how long that takes, when the cache is empty.
+
+    Each build then announces itself (:func:`liftsim.ocp.kernels.reporting`).
+    """
+    if kernels.compilation_disabled() or cache.contents().counts["kernel libraries"]:
+        return ""
+    levels = kernels.build_levels()
+    first = next((f for f in levels[-1] if f.startswith("-O")), "-O1")
+    seconds = FIRST_SOLVE_S.get(first, FIRST_SOLVE_S["-O1"])
+    later = ", -O1 follows in the background" if len(levels) > 1 else ""
+    return (f"; the kernel cache is empty: this lift's C kernels are compiled first, at "
+            f"{first}{later}, ~{seconds} s on 2 cores (later runs: seconds)")
 
 
 def _stage_lines(say: Callable[[str], None]) -> Callable[[str], None]:
@@ -128,10 +149,10 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "demo", help="solve the paper's lift with and without the table constraint; "
                      "write JSON, CSV, PNG and HTML",
-        description="The paper's example (scenarios/paper_lift*.toml) end to end: two solves "
-                    "(~1 min in all), then solution JSON and CSV, comparison figures, the "
-                    "meshcat playback, a one-page report per lift and a summary table, all in one "
-                    "folder.")
+        description="The paper's example (scenarios/paper_lift*.toml) end to end: two solves, "
+                    "then solution JSON and CSV, comparison figures, the meshcat playback, a "
+                    "one-page report per lift and a summary table, all in one folder (about a "
+                    "minute on an empty kernel cache, under half a minute later).")
     p.add_argument("--out", default="liftsim-demo", help="output folder (default liftsim-demo)")
     p.add_argument("--intervals", type=int_in(4, 1000, "options.intervals"), default=None,
                    help="override the number of intervals (default 50; 25 is ~3x faster)")

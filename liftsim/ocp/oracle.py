@@ -123,7 +123,9 @@ def nlp_oracle(nlp: dict, derivatives: NlpDerivatives, solver: str = "ipopt", *,
         fingerprint: see :func:`liftsim.ocp.kernels.compiled` (the solver is
             added to it)
         link: compiled kernel libraries the NLP's graph calls into (see
-            :func:`liftsim.ocp.kernels.compiled`)
+            :func:`liftsim.ocp.kernels.compiled`: over kernels still at -O0,
+            the staged build's first level, the oracle is built at -O0 too and
+            its -O1 build over their -O1 libraries is queued for the background)
 
     Returns:
         A function ``(x, p) -> (f, g)`` to pass to ``casadi.nlpsol`` in place of

@@ -54,3 +54,32 @@ def test_demo_bad_intervals_is_input_error(tmp_path):
     from liftsim.cli import EXIT_INPUT, main
 
     assert main(["demo", "--out", str(tmp_path), "--intervals", "0"]) == EXIT_INPUT
+
+
+def test_an_empty_cache_is_announced_with_an_estimate(tmp_path, monkeypatch):
+    from liftsim.ocp import kernels
+
+    monkeypatch.setenv("LIFTSIM_CACHE_DIR", str(tmp_path / "empty"))
+    monkeypatch.delenv(kernels.ENV_CFLAGS, raising=False)
+    monkeypatch.delenv(kernels.ENV_BACKGROUND, raising=False)
+    hint = demo._first_build_hint()
+    assert "kernel cache is empty" in hint and "at -O0, -O1 follows in the background" in hint
+    assert f"~{demo.FIRST_SOLVE_S['-O0']} s" in hint
+    monkeypatch.setenv(kernels.ENV_BACKGROUND, "0")
+    assert f"at -O1, ~{demo.FIRST_SOLVE_S['-O1']} s" in demo._first_build_hint()
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "empty" / "kernels_ab.so").write_bytes(b"k")
+    assert demo._first_build_hint() == ""  # builds, if any, announce themselves
+
+
+def test_the_demo_passes_each_build_announcement_on(tmp_path, monkeypatch, small_solution):
+    from liftsim.ocp import kernels
+
+    def solving(subject, task, options, progress=None):
+        kernels._announce("compiling the stage kernels of a new problem shape: 2.1 MB of C")
+        return small_solution
+
+    monkeypatch.setattr(demo, "solve", solving)
+    lines: list[str] = []
+    demo.run_demo(tmp_path / "out", html=False, say=lines.append)
+    assert lines.count("      compiling the stage kernels of a new problem shape: 2.1 MB of C") == 2

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import pytest
+
 from liftsim.cli import main
-from liftsim.ocp import cache
+from liftsim.ocp import cache, kernels
 
 
 def _fill(folder):
@@ -17,6 +19,12 @@ def _fill(folder):
     (folder / ".urdf-ff.tmp").write_text("<rob")
     (folder / ".build-xyz").mkdir()
     (folder / ".build-xyz" / "lift.c").write_text("int x;")
+    queued = folder / ".upgrade-00000000000000000001-kernels_ab.so"
+    queued.mkdir()
+    (queued / "job.json").write_text("{}")
+    (queued / "kernels_0.c").write_text("int y;")
+    (folder / ".upgrade.lock").write_text("")
+    (folder / ".upgrade.log").write_text("built kernels_ab.so\n")
     (folder / "notes.txt").write_text("not ours")
 
 
@@ -28,12 +36,16 @@ def test_contents_count_and_size_each_kind(tmp_path):
     assert got.sizes == {"kernel libraries": 3000, "stored problems": 1000,
                          "rendered models": 8, "other libraries": 2500}
     assert got.total_bytes == 6508
+    assert got.queued == 1 and not got.building
     lines = got.summary().splitlines()
-    assert str(tmp_path) in lines[0] and lines[-1].split()[:2] == ["total", "5"]
+    assert str(tmp_path) in lines[0] and lines[-2].split()[:2] == ["total", "5"]
+    assert lines[-1].split()[:2] == ["queued", "for"] and lines[-1].split()[3] == "1"
 
 
 def test_a_missing_folder_is_empty(tmp_path):
-    assert cache.contents(tmp_path / "never").total_bytes == 0
+    empty = cache.contents(tmp_path / "never")
+    assert empty.total_bytes == 0 and empty.queued == 0
+    assert "queued" not in empty.summary()
 
 
 def test_clear_removes_liftsims_files_and_keeps_the_rest(tmp_path):
@@ -52,3 +64,21 @@ def test_the_command_shows_and_clears_the_folder(tmp_path, monkeypatch, capsys):
     assert main(["cache", "--clear"]) == 0
     assert "cleared 5 files" in capsys.readouterr().out
     assert cache.contents(tmp_path).total_bytes == 0
+
+
+@pytest.mark.skipif(kernels.find_compiler() is None, reason="no C compiler")
+def test_the_command_waits_for_the_queued_o1_builds(tmp_path, monkeypatch, capsys):
+    import casadi as ca
+
+    monkeypatch.setenv("LIFTSIM_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv(kernels.ENV_CFLAGS, raising=False)
+    monkeypatch.setenv(kernels.ENV_BACKGROUND, "1")
+    monkeypatch.setattr(kernels, "_start_worker", lambda folder: None)  # as if it was killed
+    monkeypatch.setattr(kernels, "_loaded", {})
+    x = ca.SX.sym("x")
+    kernels.compiled(ca.Function("tinywait", [x], [x**3]))
+    assert cache.contents(tmp_path).queued == 1
+    assert main(["cache", "--wait"]) == 0
+    shown = capsys.readouterr().out
+    assert "waiting for the background -O1 builds" in shown and "queued" not in shown
+    assert len(list(tmp_path.glob("tinywait_*.so"))) == 2

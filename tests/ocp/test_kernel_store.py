@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
+from helpers import PAPER_TOML
 
 from liftsim.body.dynamics import dynamics_for
 from liftsim.body.model import load_model
 from liftsim.ocp import kernel_store
 from liftsim.ocp.problem import KERNEL_PARTS, StageProblem
 from liftsim.ocp.rules import Structure
+from liftsim.ocp.solve import solve
 from liftsim.options import Constraints
+from liftsim.scenario import load_scenario
 
 N = 4
 
@@ -120,10 +125,10 @@ def test_an_oracle_that_does_not_compile_falls_back_to_the_sx_kernels(store, mon
     assert problem.library is not None
     build = kernels._build
 
-    def failing(members, library, compiler, link=()):
+    def failing(members, library, compiler, link=(), **levels):
         if library.name.startswith("lift_"):
             raise RuntimeError("cc: out of memory")
-        build(members, library, compiler, link)
+        build(members, library, compiler, link, **levels)
 
     monkeypatch.setattr(kernels, "_build", failing)
     oracle = problem.oracle("ipopt")
@@ -134,3 +139,34 @@ def test_an_oracle_that_does_not_compile_falls_back_to_the_sx_kernels(store, mon
     np.testing.assert_allclose(np.array(oracle(w, p)[1]).ravel(),
                                np.array(problem.constraint_function(w, p)).ravel(),
                                rtol=1e-12, atol=1e-12)
+
+
+def test_a_solve_on_the_o0_kernels_and_one_on_their_o1_build_agree(store, monkeypatch):
+    """The staged build: the first solve on -O0 libraries, a later one on the background's -O1."""
+    from liftsim.ocp import kernels, problem, toolchain
+
+    monkeypatch.delenv(kernels.ENV_CFLAGS, raising=False)  # the suite's -O0: one level only
+    monkeypatch.setenv(kernels.ENV_BACKGROUND, "1")
+    monkeypatch.setattr(kernels, "_start_worker", lambda folder: None)  # run below, in here
+    monkeypatch.setattr(problem, "_BUILT", {})
+    scenario = load_scenario(PAPER_TOML)
+    # One small problem shape (no layout, body or CG rules), so that -O1 builds in seconds.
+    options = replace(scenario.options, intervals=10, coarse_intervals=0,
+                      constraints=Constraints().without("layout", "body", "other"))
+    first = solve(scenario.subject, scenario.task, options)
+    fast = list(problem._BUILT.values())
+    assert fast and all(p.library.optimised is not None for p in fast)
+    assert toolchain.run_upgrades(store) >= 2  # the kernels and the NLP over them
+    assert all(p.library.optimised.exists() for p in fast)
+    monkeypatch.setattr(problem, "_BUILT", {})
+    monkeypatch.setattr(kernels, "_loaded", {})
+    builds = kernels.build_count()
+    second = solve(scenario.subject, scenario.task, options)
+    best = list(problem._BUILT.values())
+    assert [p.library.path for p in best] == [p.library.optimised for p in fast]
+    assert all(p.library.optimised is None for p in best)
+    assert kernels.build_count() == builds, "the -O1 libraries are loaded, not built"
+    assert first.success and second.success
+    assert second.iterations == first.iterations
+    np.testing.assert_allclose(second.q, first.q, atol=1e-7)
+    assert second.effort == pytest.approx(first.effort, rel=1e-8)

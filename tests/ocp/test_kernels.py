@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import subprocess
@@ -15,7 +16,7 @@ import pytest
 
 from liftsim.body.dynamics import dynamics_for
 from liftsim.errors import InputError
-from liftsim.ocp import kernels
+from liftsim.ocp import kernels, toolchain
 
 needs_compiler = pytest.mark.skipif(kernels.find_compiler() is None, reason="no C compiler")
 
@@ -25,7 +26,7 @@ CHILD = textwrap.dedent("""
     from pathlib import Path
     from liftsim.body.dynamics import dynamics_for
     from liftsim.body.model import load_model
-    from liftsim.ocp import kernels
+    from liftsim.ocp import kernels, toolchain
     kernel = kernels.compiled(dynamics_for(load_model(1.8, 96.8)).rnea,
                               cache_dir=Path(sys.argv[1]))
     tau = kernel([0.1, 0.5, 0.3, 1.0, 0.8], [0.2] * 5, [1.0] * 5, 8.86, [0.0, 0.0, -20.0])
@@ -39,6 +40,7 @@ def _fresh_state(monkeypatch):
     """Each test sees no memo of loaded libraries and no earlier warnings."""
     monkeypatch.setattr(kernels, "_loaded", {})
     monkeypatch.setattr(kernels, "_warned", set())
+    monkeypatch.setattr(kernels, "_pace", {})
     monkeypatch.delenv(kernels.ENV_NO_COMPILE, raising=False)
 
 
@@ -126,9 +128,11 @@ def test_two_processes_compiling_at_once_build_one_library(tmp_path):
     real = kernels.find_compiler().command[0]
     count = tmp_path / "compiles.log"
     slow = tmp_path / "slowcc"
+    # A build compiles each function's file (-c), then links them once.
     slow.write_text(textwrap.dedent(f"""\
         #!/bin/sh
-        if [ "$1" != "--version" ]; then echo build >> {count}; sleep 2; fi
+        case " $* " in *" --version "*) ;; *" -c "*) sleep 2 ;;
+            *) echo link >> {count}; sleep 2 ;; esac
         exec {real} "$@"
     """))
     slow.chmod(0o755)
@@ -136,7 +140,7 @@ def test_two_processes_compiling_at_once_build_one_library(tmp_path):
     procs = [_child(cache, {"CC": str(slow)}) for _ in range(2)]
     reports = [_report(p) for p in procs]
     assert sum(r["builds"] for r in reports) == 1
-    assert count.read_text().count("build") == 1
+    assert count.read_text().count("link") == 1
     assert len(list(cache.glob("rnea_*.so"))) == 1
     assert not list(cache.glob(".build-*")), "temporary build folders are cleaned up"
     assert all(r["compiled"] for r in reports)
@@ -331,3 +335,172 @@ def test_a_linked_library_outside_the_cache_folder_is_refused(tmp_path):
     # The caller's mistake, not a build problem: raised, not a fallback to the VM.
     with pytest.raises(InputError, match="link"):
         kernels.compiled(graph, derivatives=False, cache_dir=tmp_path / "two", link=[lib])
+
+
+# -- the staged build: -O0 first, -O1 by a background process ----------------------------
+@pytest.fixture()
+def staged(monkeypatch):
+    """The default staged build (the suite sets LIFTSIM_CFLAGS=-O0), its worker not started.
+
+    Returns the folders the build asked a worker for; tests run the queue themselves.
+    """
+    monkeypatch.delenv(kernels.ENV_CFLAGS, raising=False)
+    monkeypatch.setenv(kernels.ENV_BACKGROUND, "1")
+    started: list[Path] = []
+    monkeypatch.setattr(kernels, "_start_worker", started.append)
+    return started
+
+
+O1 = (*kernels.OPTIMISATION, *toolchain.LINK_FLAGS)
+O0 = (*kernels.FIRST_BUILD, *toolchain.LINK_FLAGS)
+
+
+def _graph(lib: kernels.Library) -> ca.Function:
+    X = ca.MX.sym("X", 3, 4)
+    P = ca.MX.sym("P")
+    value, norm = lib.functions["ktest_value"], lib.functions["ktest_norm"]
+    return ca.Function("glue", [X, P], [value.map(4)(X, P), ca.sum2(norm.map(4)(X))])
+
+
+def _glue_args() -> list:
+    return [np.arange(12.0).reshape(3, 4) / 10, 0.7]
+
+
+def test_the_levels_follow_the_environment(monkeypatch):
+    monkeypatch.delenv(kernels.ENV_CFLAGS, raising=False)
+    monkeypatch.delenv(kernels.ENV_BACKGROUND, raising=False)
+    assert kernels.build_levels() == (O1, O0)  # the default: staged
+    monkeypatch.setenv(kernels.ENV_BACKGROUND, "0")
+    assert kernels.build_levels() == (O1,)  # the optimised level only, in the foreground
+    monkeypatch.setenv(kernels.ENV_BACKGROUND, "1")
+    monkeypatch.setenv(kernels.ENV_CFLAGS, "-O2")
+    assert kernels.build_levels() == (("-O2", *toolchain.LINK_FLAGS),)  # what was asked for
+
+
+@needs_compiler
+def test_each_optimisation_level_has_a_key_and_a_library_of_its_own(tmp_path, staged):
+    compiler = kernels.find_compiler()
+    x = ca.SX.sym("x")
+    one = ca.Function("k", [x], [2 * x])
+    assert kernels.cache_key([one], True, compiler, flags=O1) != \
+        kernels.cache_key([one], True, compiler, flags=O0)
+    names = ["ktest_value", "ktest_norm"]
+    lib = kernels.library("kernels", names, _two_kernels, fingerprint="lv", cache_dir=tmp_path)
+    assert lib is not None and lib.optimised is not None and lib.optimised != lib.path
+    assert lib.path.exists() and not lib.optimised.exists()
+    (job,) = toolchain.queued(tmp_path)
+    assert job.name.endswith(lib.optimised.name) and staged == [tmp_path]
+    assert json.loads((job / "job.json").read_text())["flags"] == list(O1)
+    # One C file per SX function, built in parallel; the queue keeps them for -O1.
+    assert sorted(p.name for p in job.glob("*.c")) == ["ktest_value_0.c", "ktest_value_1.c"]
+
+
+@needs_compiler
+def test_the_background_build_replaces_o0_by_o1_for_later_loads(tmp_path, staged):
+    names = ["ktest_value", "ktest_norm"]
+    fast = kernels.library("kernels", names, _two_kernels, fingerprint="up", cache_dir=tmp_path)
+    glue_fast = kernels.compiled(_graph(fast), derivatives=False, cache_dir=tmp_path,
+                                 fingerprint="g", link=[fast])
+    assert kernels.is_compiled(glue_fast)
+    assert len(toolchain.queued(tmp_path)) == 2  # the kernels, then the glue over their -O1
+    expected = _outputs(glue_fast, _glue_args())
+    assert toolchain.run_upgrades(tmp_path) == 2
+    assert not toolchain.queued(tmp_path) and fast.optimised.exists()
+    builds = kernels.build_count()
+    kernels._loaded.clear()
+
+    def never() -> list[ca.Function]:
+        raise AssertionError("the -O1 library is loaded, not built")
+
+    best = kernels.library("kernels", names, never, fingerprint="up", cache_dir=tmp_path)
+    assert best.path == fast.optimised and best.optimised is None
+    glue_best = kernels.compiled(_graph(best), derivatives=False, cache_dir=tmp_path,
+                                 fingerprint="g", link=[best])
+    assert kernels.build_count() == builds  # both loaded from the background's builds
+    for a, b in zip(_outputs(glue_best, _glue_args()), expected, strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-14)
+    assert not toolchain.queued(tmp_path)
+
+
+@needs_compiler
+def test_without_background_builds_one_optimised_library_is_built(tmp_path, monkeypatch):
+    monkeypatch.delenv(kernels.ENV_CFLAGS, raising=False)
+    monkeypatch.setenv(kernels.ENV_BACKGROUND, "0")
+    started: list[Path] = []
+    monkeypatch.setattr(kernels, "_start_worker", started.append)
+    lib = kernels.library("kernels", ["ktest_value", "ktest_norm"], _two_kernels,
+                          fingerprint="off", cache_dir=tmp_path)
+    assert lib.optimised is None and [p.name for p in tmp_path.glob("*.so")] == [lib.path.name]
+    assert not toolchain.queued(tmp_path) and not started
+    compiler = kernels.find_compiler()
+    key = kernels._digest(kernels._LAYOUT, "library", ca.__version__, compiler.identity,
+                          " ".join(O1), "off", "ktest_value", "ktest_norm")
+    assert lib.path.name == f"kernels_{key}.so"  # the staged build's -O1 file
+
+
+@needs_compiler
+def test_a_failed_background_build_leaves_the_o0_library_in_use(tmp_path, staged, monkeypatch):
+    # A compiler that fails at -O1 only.
+    real = kernels.find_compiler().command[0]
+    picky = tmp_path / "pickycc"
+    picky.write_text(textwrap.dedent(f"""\
+        #!/bin/sh
+        for word in "$@"; do [ "$word" = "-O1" ] && echo "out of memory" >&2 && exit 4; done
+        exec {real} "$@"
+    """))
+    picky.chmod(0o755)
+    monkeypatch.setenv("CC", str(picky))
+    cache = tmp_path / "cache"
+    names = ["ktest_value", "ktest_norm"]
+    fast = kernels.library("kernels", names, _two_kernels, fingerprint="f", cache_dir=cache)
+    kernels.compiled(_graph(fast), derivatives=False, cache_dir=cache, fingerprint="g",
+                     link=[fast])
+    assert toolchain.run_upgrades(cache) == 0
+    log = (cache / toolchain.WORKER_LOG).read_text()
+    assert "out of memory" in log and "is not built" in log  # the glue's job is dropped
+    assert not toolchain.queued(cache) and not list(cache.glob(".build-*"))
+    kernels._loaded.clear()
+    again = kernels.library("kernels", names, _two_kernels, fingerprint="f", cache_dir=cache)
+    assert again.path == fast.path and kernels.is_compiled(again.functions["ktest_norm"])
+    assert not toolchain.queued(cache)  # not queued again: the -O0 library stays
+
+
+@needs_compiler
+def test_the_detached_background_process_finishes_on_its_own(tmp_path, monkeypatch):
+    monkeypatch.delenv(kernels.ENV_CFLAGS, raising=False)
+    monkeypatch.setenv(kernels.ENV_BACKGROUND, "1")
+    x = ca.SX.sym("x")
+    kernel = kernels.compiled(ca.Function("tiny", [x], [x**2]), cache_dir=tmp_path)
+    assert kernels.is_compiled(kernel)
+    assert toolchain.wait_for_upgrades(tmp_path, timeout=120)
+    assert not toolchain.worker_running(tmp_path) and not toolchain.queued(tmp_path)
+    assert len(list(tmp_path.glob("tiny_*.so"))) == 2  # -O0 and -O1
+    assert "built tiny_" in (tmp_path / toolchain.WORKER_LOG).read_text()
+    kernels._loaded.clear()
+    best = kernels.compiled(ca.Function("tiny", [x], [x**2]), cache_dir=tmp_path)
+    assert float(best(3.0)) == 9.0
+
+
+@needs_compiler
+def test_builds_are_announced_with_their_size_level_and_time(tmp_path, staged):
+    lines: list[str] = []
+    with kernels.reporting(lines.append):
+        kernels.library("kernels", ["ktest_value", "ktest_norm"], _two_kernels,
+                        fingerprint="say", cache_dir=tmp_path)
+    kernels.library("kernels", ["ktest_value", "ktest_norm"], _two_kernels,
+                    fingerprint="quiet", cache_dir=tmp_path)
+    (line,) = lines
+    assert line.startswith("compiling the stage kernels of a new problem shape: ")
+    assert "MB of C at -O0" in line and " s (-O1 follows in the background)" in line
+
+
+@needs_compiler
+def test_a_process_picks_up_the_o1_library_once_it_exists(tmp_path, staged):
+    x = ca.SX.sym("x")
+    tiny = ca.Function("tinyup", [x], [ca.sin(x) * x])
+    fast = kernels.compiled(tiny, cache_dir=tmp_path)
+    assert kernels.compiled(tiny, cache_dir=tmp_path) is fast  # memoised while -O1 is missing
+    assert toolchain.run_upgrades(tmp_path) == 1
+    best = kernels.compiled(tiny, cache_dir=tmp_path)
+    assert best is not fast and kernels.is_compiled(best) and len(kernels._loaded) == 2
+    assert float(best(0.5)) == pytest.approx(float(fast(0.5)), rel=1e-15)
