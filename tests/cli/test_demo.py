@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import pytest
 
 from liftsim.analysis import compare
@@ -77,7 +79,8 @@ def test_the_demo_passes_each_build_announcement_on(tmp_path, monkeypatch, small
 
     def solving(subject, task, options, progress=None):
         kernels._announce("compiling the stage kernels of a new problem shape: 2.1 MB of C")
-        return small_solution
+        # A copy: the demo names its solutions, and the fixture is shared by the session.
+        return copy.deepcopy(small_solution)
 
     monkeypatch.setattr(demo, "solve", solving)
     lines: list[str] = []
