@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from dataclasses import replace
 from typing import Any
@@ -10,6 +11,7 @@ from typing import Any
 from liftsim.cli._common import check_output_folder, int_in
 from liftsim.cli._exit import EXIT_OK, EXIT_SOLVER
 from liftsim.errors import InputError
+from liftsim.ocp import kernels
 from liftsim.ocp.iterations import is_iteration
 from liftsim.ocp.solve import solve
 from liftsim.scenario import load_scenario
@@ -33,7 +35,9 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     if changes:
         options = replace(options, **changes)
     progress = None if args.quiet else _live_progress(sys.stderr)
-    solution = solve(scenario.subject, scenario.task, options, progress=progress)
+    with (contextlib.nullcontext() if progress is None else kernels.reporting(progress)):
+        # A build on an empty cache says what it compiles and for how long.
+        solution = solve(scenario.subject, scenario.task, options, progress=progress)
     if progress is not None:
         progress.finish()
     # Plots, reports and playback label the lift by its scenario, not by its folder.
