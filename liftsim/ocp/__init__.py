@@ -11,7 +11,9 @@ stored stage functions), :mod:`~liftsim.ocp.settings` (solver options and
 return codes), :mod:`~liftsim.ocp.iterations` (per-iteration progress),
 :mod:`~liftsim.ocp.stages` (one solve's stages and fallbacks),
 :mod:`~liftsim.ocp.sensitivity` (multipliers per constraint group),
+:mod:`~liftsim.ocp.atlas` (solved lifts to start from),
+:mod:`~liftsim.ocp.waypoints` (the way out from under a table),
 :mod:`~liftsim.ocp.assemble` (the Solution) and :mod:`~liftsim.ocp.solve`
-(validation, the coarse first pass, continuation, warm starts).
+(validation and the order of the starts, the diagnosis).
 :func:`liftsim.solve` is the entry point.
 """

@@ -1,28 +1,34 @@
 """Predict a lift: validate the task, solve the stage-ordered OCP in stages, assemble a Solution.
 
-Stages of a solve (each reported in ``Solution.stages``):
+Stages of a solve (each reported in ``Solution.stages``), in the order they are
+tried until one succeeds:
 
 * from a known motion (``initial_guess``, a neighbouring task's solution):
   ``warm``, the paper's if-then rules in the mode form with the schedule read
   off the guess, started from the guess; then ``switch`` re-solves while some
   sample's enforced alternative binds and another holds (see
   :mod:`liftsim.ocp.schedule`), so the result is a local optimum of the rules
-  themselves, not only of the schedule. If this fails, the cold stages run.
-* from defaults (the cold stages): ``smooth``, the box in front of the knee
-  everywhere and no table rule (mode form), from a minimum-jerk motion; then
-  ``full``, the rules as exact disjunctions (convex weights per sample) warm
-  from ``smooth``. If they fail, the ``warm`` stages run from the nearest lift
-  of the built-in library (:mod:`liftsim.ocp.library`), which
-  ``initial_guess="library"`` asks for first.
-* from defaults on a fine grid (``options.intervals`` at least twice
-  ``options.coarse_intervals``, a smoothing weight on): the cold stages on the
-  coarse grid first (``coarse-smooth``, ``coarse-full``: a fifth of the cost per
-  iteration at N = 50), then the ``warm`` stages on the fine grid from that
-  motion. If the coarse solve or the warm stages fail, the cold stages run on
-  the fine grid.
+  themselves, not only of the schedule. The nearest atlas lift is tried too and
+  the better answer kept.
+* from the ``options.atlas_starts`` nearest lifts of the atlas
+  (:mod:`liftsim.ocp.atlas`), each stretched to the lift time and bent to the
+  task's end postures: the same ``warm`` and ``switch`` stages.
+* for a box under an open table, from a motion through the posture that
+  brings it out (:mod:`liftsim.ocp.waypoints`).
+* on a fine grid with a smoothing weight on, the task solved cold on
+  ``options.coarse_intervals`` first (``coarse-smooth``, ``coarse-full``), then
+  the ``warm`` stages from that motion; else the cold stages on the grid itself:
+  ``smooth``, the box in front of the knee everywhere and no table rule, from a
+  minimum-jerk motion, then ``full``, the rules as exact disjunctions.
+* when none succeeds, the diagnosis: rule families left out in turn until the
+  lift solves, which names the rule that blocks it (status ``infeasible``).
 
-Every stage runs with ``options.solver`` (fatrop by default); if fatrop does
-not converge the same stage is solved again by IPOPT (``<stage>-ipopt``)
+Each warm stage has an iteration budget (:func:`warm_iteration_budget`), each
+cold one :func:`cold_iteration_budget`; the solve checks ``options.time_limit``
+after every stage.
+
+Every stage runs with ``options.solver`` (fatrop by default); on the coarse
+grid a stage fatrop fails is solved again by IPOPT (``<stage>-ipopt``)
 (:mod:`liftsim.ocp.stages`). Tasks that no motion can solve are refused before
 any of this (:mod:`liftsim.ocp.preflight`).
 """
@@ -264,13 +270,13 @@ def _box_in_front_of_knees(run: StageRunner, dynamics: Dynamics) -> bool:
 
 
 def cold_iteration_budget(intervals: int) -> int:
-    """Iterations a cold ``full`` stage gets when the library's start comes next.
+    """Iterations a cold stage gets when other starts come next.
 
     Converging cold full stages took 54-290 iterations (N = 16-100: the paper's
     lifts, the sweep grids); the ones that took more sat in fatrop's restoration
     phase for up to 1000 (17-30 s), failed or ended in a poor local optimum
-    (effort 0.87 where its neighbours had 0.53-0.66), while the library start
-    then converged in 28-41 iterations (once 237).
+    (effort 0.87 where its neighbours had 0.53-0.66), while a solved
+    neighbour's start then converged in 28-41 iterations (once 237).
     """
     return max(300, 4 * intervals)
 
@@ -281,8 +287,8 @@ def _cold_stages(run: StageRunner, dynamics: Dynamics, fallback: bool = True) ->
     ``full`` starts from the minimum-jerk motion instead when ``smooth`` cannot
     hold next to an end posture (box behind the knee) or fails. ``fallback``:
     whether a ``full`` that fatrop fails is retried with IPOPT at once; without
-    it, ``full`` also gets only :func:`cold_iteration_budget` iterations, since
-    the library's start comes next.
+    it, both stages get only :func:`cold_iteration_budget` iterations, since
+    other starts come next.
     """
     o, t, s = run.options, run.task, run.subject
     cap = None if fallback else cold_iteration_budget(o.intervals)
@@ -324,14 +330,12 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
         progress: called with one line per stage and one per iteration (both
             solvers; ``options.time_limit`` stops IPOPT within an iteration,
             fatrop, which takes no limit, after its stage)
-        initial_guess: a solution of a neighbouring task, or ``"library"`` for
-            the nearest lift of the built-in library (:mod:`liftsim.ocp.library`);
-            when given, the problem starts from its motion (resampled to this
-            task's grid and lift time) and the cold stages run only if that
-            fails. Without one, a fine grid starts from the task solved on a
-            coarse one (``options.coarse_intervals``), and a cold start that
-            fails is retried from the library's nearest lift. The solution says
-            where it started in ``extra["warm_start"]``.
+        initial_guess: a solution of a neighbouring task: the problem starts
+            from its motion (resampled to this task's grid, lift time and end
+            postures), and the other starts run only if that fails. None (or
+            ``"library"``, the same): the starts of the module docstring, the
+            atlas first. The solution says where it started in
+            ``extra["warm_start"]``.
         cold_fallback: whether a failed start from ``initial_guess`` runs the
             cold stages (False: the failed warm result is returned, as a sweep's
             rescue wants when it tries several neighbours in turn)
@@ -394,15 +398,13 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
     if use_atlas and not _solved(result) and not run.out_of_time():
         stage, found = _from_atlas(run, dynamics, options.atlas_starts)
         if stage is not None:
-            result = stage if result is None or stage.success else result
-            origin = found if origin is None else {**origin, "after": found}
+            result, origin = _adopt(result, origin, stage, found)
     if (via is not None and use_atlas and options.atlas_starts > 0 and not _solved(result)
             and not run.out_of_time()):
         # The box starts under the table: through the posture that brings it out.
         stage = _warm_stages(run, dynamics, via)
-        found = {"from": "way out from under the table", "used": stage.success}
-        result = stage if result is None or stage.success else result
-        origin = found if origin is None else {**origin, "after": found}
+        result, origin = _adopt(result, origin, stage, {"from": "way out from under the table",
+                                                        "used": stage.success})
     coarse_ran = False
     if not _solved(result) and not run.out_of_time():
         guess, found = _coarse_guess(subject, task, options, dynamics, run)
@@ -410,8 +412,7 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
         if guess is not None:
             stage = _warm_stages(run, dynamics, guess)
             found["used"] = stage.success
-            result = stage if result is None or stage.success else result
-            origin = found if origin is None else {**origin, "after": found}
+            result, origin = _adopt(result, origin, stage, found)
     if result is None or (not result.success and not run.out_of_time() and not coarse_ran):
         # The cold stages on the fine grid only when no coarse pass ran: where the
         # cold stages failed on 15 intervals they failed on 50 too, 5x dearer.
@@ -487,6 +488,17 @@ def _diagnose(run: StageRunner, dynamics: Dynamics, failed: Stage,
         run.stats.append(stats)
         return replace(full, stats=stats)
     return failed
+
+
+def _adopt(result: Stage | None, origin: dict | None, stage: Stage, found: dict
+           ) -> tuple[Stage, dict]:
+    """The solve's answer and start record after another start ran ``stage``.
+
+    A success replaces the answer; a failure only when there was none. The start
+    is recorded as the origin, or after the earlier ones.
+    """
+    result = stage if result is None or stage.success else result
+    return result, found if origin is None else {**origin, "after": found}
 
 
 def _solved(stage: Stage | None) -> bool:
