@@ -143,21 +143,20 @@ def lifts(path: Path = PATH) -> tuple[AtlasLift, ...]:
     return tuple(_entry(e) for e in data["lifts"])
 
 
-def entry(name: str, kind: str, task_features: dict[str, float], time: np.ndarray,
-          q: np.ndarray, jerk: np.ndarray, digits: int = 4) -> dict:
+def entry(name: str, kind: str, task_features: dict[str, float], q: np.ndarray,
+          jerk: np.ndarray, digits: int = 4) -> dict:
     """A solved lift as an atlas entry (what :func:`lifts` reads back).
 
     Args:
         name: its label
         kind: its table's kind (:func:`table_kind`)
-        task_features: :func:`features` of its task
-        time: node times [s]
+        task_features: :func:`features` of its task (the grid is uniform over
+            its ``duration``)
         q: node angles [rad], (N + 1, 5); only the first row is kept
         jerk: interval jerks [rad/s^3], (N, 5)
         digits: significant digits kept of the jerks (4 moves the end posture by
             under 1e-3 rad, which :func:`start_motion` bends away anyway)
     """
-    del time  # the grid is uniform over the lift time, which the features hold
     rounded = [[float(f"{v:.{digits}g}") for v in row] for row in np.asarray(jerk)]
     return {"name": name, "kind": kind,
             "features": {k: round(v, 5) for k, v in task_features.items()},

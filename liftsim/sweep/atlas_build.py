@@ -56,7 +56,7 @@ def _entry_of(d: Draw, options: Options) -> tuple[dict | None, str]:
     box = sol.box_center
     weakest = min(d.subject().strength_multiplier.as_array())
     feats = atlas.features(d.height, d.mass, d.task(), box[0], box[-1], weakest=weakest)
-    return atlas.entry(d.id, atlas.table_kind(d.task().table), feats, sol.time, sol.q,
+    return atlas.entry(d.id, atlas.table_kind(d.task().table), feats, sol.q,
                        sol.jerk), line
 
 

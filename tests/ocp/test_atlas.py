@@ -55,7 +55,7 @@ def test_an_entry_stores_the_start_and_the_jerks_and_reads_back_the_same_motion(
     time = np.linspace(0.0, duration, n + 1)
     q0 = RNG.uniform(-1, 1, 5)
     feats = dict(_lift("x").features, duration=duration)
-    e = atlas.entry("x", "open", feats, time, np.vstack([q0] * (n + 1)), jerk, digits=12)
+    e = atlas.entry("x", "open", feats, np.vstack([q0] * (n + 1)), jerk, digits=12)
     path = tmp_path / "atlas.json"
     path.write_text(__import__("json").dumps({"format": atlas.FORMAT, "lifts": [e]}))
     (lift,) = atlas.lifts(path)
