@@ -149,10 +149,18 @@ class HumanModel:
         return np.array(self.model.velocityLimit)
 
     def visual_model(self) -> object:
-        """Load the visual geometry (meshes or shapes) as a Pinocchio GeometryModel."""
-        import pinocchio as pin
+        """The visual geometry (meshes or shapes) as a Pinocchio GeometryModel; read it only.
 
-        return pin.buildGeomFromUrdfString(self.model, self.urdf, pin.GeometryType.VISUAL)
+        Loaded once per model: parsing the meshes takes about 0.9 s, and a
+        playback page asked for it twice (the workbench once per re-solve).
+        """
+        cached = self.__dict__.get("_visual")
+        if cached is None:
+            import pinocchio as pin
+
+            cached = pin.buildGeomFromUrdfString(self.model, self.urdf, pin.GeometryType.VISUAL)
+            object.__setattr__(self, "_visual", cached)  # a cache, not state: frozen otherwise
+        return cached
 
 
 @functools.lru_cache(maxsize=64)
