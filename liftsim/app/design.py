@@ -194,9 +194,8 @@ def design_from_toml(text: str, sex: str = "male") -> dict[str, Any]:
         raise InputError("scenario", "(uploaded file)", f"valid TOML ({exc})") from None
     scenario = scenario_from_dict(raw, name=str(raw.get("name", "scenario")))
     s, t = scenario.subject, scenario.task
-    if t.start.box_center is None or t.end.box_center is None:
-        raise InputError("task.start", "segment_angles_deg", "box_center positions (the "
-                         "workbench places the box; postures given as angles are not shown)")
+    start, end = (held_box_center(scenario, p, f"task.{name}")
+                  for name, p in (("start", t.start), ("end", t.end)))
     base = {root: {k: v for k, v in dict(raw.get(root, {})).items() if k not in keys}
             for root, keys in FORM_KEYS.items()}
     if t.table is not None and "thickness" in raw.get("task", {}).get("table", {}):
@@ -207,20 +206,48 @@ def design_from_toml(text: str, sex: str = "male") -> dict[str, Any]:
                    "percentile": 50.0},
         "load": t.load, "box_width": t.box_width, "box_height": t.box_height,
         "duration": t.duration, "intervals": scenario.options.intervals,
-        "start": {"x": t.start.box_center[0], "z": t.start.box_center[1]},
+        "start": {"x": start[0], "z": start[1]},
         "table": {"present": t.table is not None,
                   "top_height": t.table.top_height if t.table else 0.9,
                   "front_edge_x": t.table.front_edge_x if t.table else 0.4,
                   "open_below": t.table.open_below if t.table else True},
-        "end": {"on_table": False, "inset": DEFAULT_INSET,
-                "x": t.end.box_center[0], "z": t.end.box_center[1]},
+        "end": {"on_table": False, "inset": DEFAULT_INSET, "x": end[0], "z": end[1]},
     }
+    angles = [name for name, p in (("start", t.start), ("end", t.end)) if p.box_center is None]
+    if angles:
+        design["note"] = (f"the {' and '.join(angles)} posture{'s' if len(angles) > 1 else ''}"
+                          " of the file, given as segment angles, became the box position"
+                          f"{'s' if len(angles) > 1 else ''} it holds; the workbench finds its"
+                          " own posture for a box position")
     if t.table is not None:
-        inset = t.end.box_center[0] - t.box_width / 2 - t.table.front_edge_x
-        resting = abs(t.end.box_center[1] - (t.table.top_height + t.box_height / 2)) < 1e-9
+        inset = end[0] - t.box_width / 2 - t.table.front_edge_x
+        resting = abs(end[1] - (t.table.top_height + t.box_height / 2)) < 1e-9
         if resting and 0.0 <= inset <= 1.5:
             design["end"].update(on_table=True, inset=round(inset, 6))
     return design
+
+
+def held_box_center(scenario: Scenario, posture: Any, field: str) -> tuple[float, float]:
+    """Where a posture holds the box's centre (x, z) [m]: given, or from its segment angles.
+
+    The workbench places the box, so a posture given as angles (a measured one,
+    say) is shown as the box position its hands hold, rounded to 0.1 mm.
+
+    Raises:
+        InputError: the angles leave the range of motion or do not stand on the feet.
+    """
+    if posture.box_center is not None:
+        return float(posture.box_center[0]), float(posture.box_center[1])
+    from liftsim.body.dynamics import dynamics_for
+    from liftsim.body.model import POINT_INDEX, load_model
+    from liftsim.body.posture import resolve_posture
+
+    s = scenario.subject
+    dynamics = dynamics_for(load_model(s.height, s.mass))
+    q = resolve_posture(posture, dynamics, s, scenario.task.load, field)
+    zero = [0.0] * len(q)
+    grip = dynamics.points(q, zero, zero)[0][:, POINT_INDEX["grip"]]
+    return round(float(grip[0]), 4), round(float(grip[2]), 4)
 
 
 def _toml_value(value: Any) -> str:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import pytest
 
 from liftsim.app.design import (
@@ -15,6 +17,11 @@ from liftsim.app.design import (
 from liftsim.errors import InputError
 from liftsim.scenario import load_scenario
 from liftsim.sweep.population import STATURE
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
 
 
 def _design(**changes):
@@ -109,3 +116,34 @@ def test_a_bad_file_is_refused_with_its_field():
     with pytest.raises(InputError) as err:
         design_from_toml("not = [toml")
     assert err.value.field == "scenario"
+
+
+def test_postures_given_as_angles_load_as_the_box_positions_they_hold():
+    from liftsim.body.angles import joint_to_segment_deg
+    from liftsim.body.dynamics import dynamics_for
+    from liftsim.body.model import load_model
+    from liftsim.body.posture import end_postures
+
+    paper = load_scenario("paper_lift")
+    s, t = paper.subject, paper.task
+    q0, q1 = end_postures(s, t, dynamics_for(load_model(s.height, s.mass)),
+                          paper.options.contact_tolerance)
+    text = (load_scenario.__globals__["scenario_file"]("paper_lift")).read_text()
+    raw = tomllib.loads(text)
+    for name, q in (("start", q0), ("end", q1)):
+        raw["task"][name] = {"segment_angles_deg": [float(v) for v in joint_to_segment_deg(q)]}
+    design = design_from_toml(scenario_toml(raw))
+    assert (design["start"]["x"], design["start"]["z"]) == pytest.approx(t.start.box_center,
+                                                                         abs=2e-4)
+    assert (design["end"]["x"], design["end"]["z"]) == pytest.approx(t.end.box_center, abs=2e-4)
+    assert "segment angles" in design["note"] and "start and end postures" in design["note"]
+    assert to_scenario(design).task.start.box_center is not None
+
+
+def test_angles_outside_the_range_of_motion_are_refused_at_their_field():
+    text = (load_scenario.__globals__["scenario_file"]("paper_lift")).read_text()
+    raw = tomllib.loads(text)
+    raw["task"]["start"] = {"segment_angles_deg": [90.0, 90.0, 90.0, -170.0, 170.0]}
+    with pytest.raises(InputError) as err:
+        design_from_toml(scenario_toml(raw))
+    assert err.value.field == "task.start.segment_angles_deg"

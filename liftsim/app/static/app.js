@@ -497,7 +497,7 @@ async function loadFile(file) {
   const answer = await r.json();
   if (!answer.ok) { showError(answer.field, answer.message); return; }
   fill(answer.design);
-  status(`loaded ${file.name}`);
+  status(`loaded ${file.name}` + (answer.design.note ? `: ${answer.design.note}` : ""));
   solve(true);
 }
 
