@@ -1,6 +1,12 @@
 """Build the atlas of solved lifts, :mod:`liftsim.ocp.strategy.atlas`.
 
-Run ``python -m liftsim.sweep.atlas_build [--count 300] [--path PATH]``.
+Run ``python -m liftsim.sweep.atlas_build [--count 300] [--path PATH] [--time-limit S]``.
+
+A path other than the installed atlas's builds a new atlas whose solves start
+from the installed one (each draw's nearest lifts), which is how the atlas was
+rebuilt at jerk weight 100: ``--count 600 --time-limit 12`` into a new file,
+then copied over ``atlas.json`` (the 16 grid lifts of the old file, the only
+ones without a table, were carried over).
 
 The atlas's lifts are drawn from the working population with
 :func:`liftsim.sweep.population.draw` under :data:`SEED`, which the population
@@ -103,12 +109,14 @@ def _write(path: Path, entries: list[dict]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The command line: ``--count``, ``--path``."""
+    """The command line: ``--count``, ``--path``, ``--time-limit``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=300, help="draws to try (default 300)")
     parser.add_argument("--path", type=Path, default=atlas.PATH, help="the atlas file")
+    parser.add_argument("--time-limit", type=float, default=None,
+                        help="Options.time_limit of each solve [s] (default: none)")
     args = parser.parse_args(argv)
-    build(args.count, args.path)
+    build(args.count, args.path, options=Options(time_limit=args.time_limit))
     return 0
 
 
