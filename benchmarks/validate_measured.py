@@ -69,6 +69,7 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -267,7 +268,7 @@ def blend_rmse(lift: BoxLift) -> dict[str, float]:
 
 def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float,
              samples: int, continuation: str = "auto", strength: dict | None = None,
-             cutoff_hz: float = CUTOFF_HZ) -> dict:
+             cutoff_hz: float = CUTOFF_HZ, figures: Path | None = None) -> dict:
     """Solve one lift and score it; a failure is reported, not raised.
 
     Args:
@@ -281,6 +282,7 @@ def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float
             ``"on"`` or ``"off"``
         strength: Subject fields of the strength (none: the paper's)
         cutoff_hz: low-pass cut-off of the inverse dynamics [Hz]
+        figures: a folder for each solved lift's figures (:func:`save_figures`), or None
 
     Returns:
         The row: ``relaxed`` lists the rules turned off, ``adapted`` every other
@@ -336,6 +338,8 @@ def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float
     if not sol.success:
         return row
     cmp = compare(sol, lift.measured, samples=samples)
+    if figures is not None:
+        save_figures(sol, lift, subject, cmp, figures)
     row["rmse_deg"] = {k: cmp.rmse_deg[k] for k in (*SEGMENT_LABELS, "overall")}
     row["r"] = {k: cmp.correlation[k] for k in SEGMENT_LABELS}
     # Centre of pressure at the nodes against the force plate on the same phase.
@@ -365,6 +369,35 @@ def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float
         "rise_at_20pct_measured_m": float(np.interp(0.2, meas_phase, meas_z) - meas_z[0]),
     }
     return row
+
+
+def save_figures(sol: Any, lift: BoxLift, subject: Any, cmp: Any, folder: Path) -> None:
+    """The predicted lift beside the measured one: stick figures, and the five angles.
+
+    ``<lift>_sticks.png``: the predicted stick diagram with the measured figures
+    (dashed, on the subject's model) at the same instants of normalised time;
+    ``<lift>_angles.png``: predicted (solid) and measured (dashed) segment angles.
+    """
+    from liftsim.plots import plot_comparison, stick_diagram
+    from liftsim.plots._pyplot import pyplot
+    from liftsim.plots.measured import draw_measured_sticks
+
+    plt = pyplot()
+    folder.mkdir(parents=True, exist_ok=True)
+    stem = lift.name.replace("/", "_")
+    instants = 6
+    fig = stick_diagram(sol, labels=[f"{lift.name}: predicted (solid), measured (dashed)"],
+                        instants=instants, width=6.0)
+    m = lift.measured
+    times = m.time[0] + np.linspace(0.0, 1.0, instants) * (m.time[-1] - m.time[0])
+    draw_measured_sticks(fig.axes[0], m, subject=subject, times=times, label="measured")
+    fig.savefig(folder / f"{stem}_sticks.png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    axes = plot_comparison(cmp)
+    fig = np.ravel(axes)[0].figure
+    fig.suptitle(lift.name)
+    fig.savefig(folder / f"{stem}_angles.png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
 
 
 def marks(row: dict) -> str:
@@ -560,6 +593,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cutoff-hz", type=float, default=CUTOFF_HZ,
                         help="low-pass cut-off of the inverse dynamics [Hz]")
     parser.add_argument("--json", type=Path, default=None, help="write every row here")
+    parser.add_argument("--figures", type=Path, default=None,
+                        help="save each solved lift's stick figures and angle curves, "
+                             "predicted beside measured, in this folder")
     parser.add_argument("--markdown", type=Path, default=None,
                         help="write the per-lift table and the summary here")
     args = parser.parse_args(argv)
@@ -597,7 +633,7 @@ def main(argv: list[str] | None = None) -> int:
         strength = ({"sex": args.sex, "age": ages[lift.subject_id],
                      "strength_percentile": args.percentile} if ages else None)
         rows.append(validate(lift, options, args.table, args.rom_margin, args.samples,
-                             args.continuation, strength, args.cutoff_hz))
+                             args.continuation, strength, args.cutoff_hz, args.figures))
         print_row(rows[-1])
     text = summary(rows) + "".join(f"\nskipped {m}" for m in skipped)
     print(text)

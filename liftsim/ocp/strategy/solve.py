@@ -14,7 +14,9 @@ tried until one succeeds:
   (:mod:`liftsim.ocp.strategy.atlas`), each stretched to the lift time and bent to the
   task's end postures: the same ``warm`` and ``switch`` stages.
 * for a box under an open table, from a motion through the posture that
-  brings it out (:mod:`liftsim.ocp.strategy.waypoints`).
+  brings it out (:mod:`liftsim.ocp.strategy.waypoints`). That path is made by
+  hand, so when it succeeds the coarse pass below runs as well and the lower
+  criterion is kept.
 * on a fine grid with a smoothing weight on, the task solved cold on
   ``options.coarse_intervals`` first (``coarse-smooth``, ``coarse-full``), then
   the ``warm`` stages from that motion; else the cold stages on the grid itself:
@@ -437,20 +439,32 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
         stage, found = _from_atlas(run, dynamics, options.atlas_starts)
         if stage is not None:
             result, origin = _adopt(result, origin, stage, found)
+    by_way_out = False
     if (via is not None and use_atlas and options.atlas_starts > 0 and not _solved(result)
             and not run.out_of_time()):
         # The box starts under the table: through the posture that brings it out.
         stage = _warm_stages(run, dynamics, via)
+        by_way_out = stage.success
         result, origin = _adopt(result, origin, stage, {"from": "way out from under the table",
                                                         "used": stage.success})
     coarse_ran = False
-    if not _solved(result) and not run.out_of_time():
+    if (not _solved(result) or by_way_out) and not run.out_of_time():
+        # The way out is a hand-made path, and its optimum can be a poorer local one:
+        # on measured lifts from under a table it cost 0.82-0.98 where the coarse
+        # pass found 0.72-0.85, and the thigh and trunk were 15 deg off the
+        # measured ones instead of 6. So the coarse pass runs after it too, and the
+        # lower criterion is kept.
         guess, found = _coarse_guess(subject, task, options, dynamics, run)
         coarse_ran = found is not None
         if guess is not None:
             stage = _warm_stages(run, dynamics, guess)
             found["used"] = stage.success
-            result, origin = _adopt(result, origin, stage, found)
+            if not by_way_out:
+                result, origin = _adopt(result, origin, stage, found)
+            elif stage.success and stage.stats.objective < result.stats.objective:
+                result, origin = stage, {**origin, "used": False, "after": found}
+            else:
+                origin = {**origin, "after": found}
     if result is None or (not result.success and not run.out_of_time() and not coarse_ran):
         # The cold stages on the fine grid only when no coarse pass ran: where the
         # cold stages failed on 15 intervals they failed on 50 too, 5x dearer.
