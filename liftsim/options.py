@@ -166,7 +166,14 @@ class Options:
             (:mod:`liftsim.ocp.strategy.atlas`) a solve without a guess of the caller's
             starts from in turn, before the start through the way out from under
             the table and the coarse and cold stages; 0: neither of these
-            starts, the coarse and cold stages only
+            starts, the coarse and cold stages only. Default 4: the nearest
+            entries are often not the ones that converge (of the 28
+            population lifts, seed 19, that 2 starts left unsolved in 10 s,
+            3 starts solved 5 and 4 solved 10; on seed 7, which did not
+            choose it, 42 of 50 solved against 39). A lift the first starts
+            solve does not change; one that no start solves spends up to two
+            more warm budgets (about 2.5 s each) before the way out and the
+            coarse pass
         verbose: print the solver's iteration log
     """
 
@@ -185,7 +192,7 @@ class Options:
     criterion: str = "effort"
     continuation: bool = True
     coarse_intervals: int = 15
-    atlas_starts: int = 2
+    atlas_starts: int = 4
     verbose: bool = False
 
     def __post_init__(self) -> None:

@@ -35,15 +35,14 @@ REPO = Path(__file__).resolve().parents[1]
 CHECKER = REPO.parent / "shared" / "tools" / "plausibility_check.py"
 
 
-#: Known misses of issue 19's targets, measured on this tree (its note has the figures):
-#: lifts that do not solve yet (fatrop at its budget on the box-knee rule: a heavy box
-#: from a pallet in 1.65 s, a closed table 0.71 m away, and the lighter twin of d016,
-#: answered "infeasible" by the diagnosis; d005 solves with more time, 285 iterations),
-#: and a solved lift whose moments zig-zag (share 0.26 against the check's 0.25). At
-#: jerk weight 100, d000, d003, d021 and d000-light no longer bend the knee a second time.
+#: Known misses of issue 19's targets, measured on this tree (its note has the figures).
+#: With four atlas starts every lift of the slice solves (d005, d018, d016-light
+#: did not with two; d012 and its twins did not with two after the atlas was
+#: rebuilt). Two solved lifts are not smooth: d005 (20.7 kg in 1.65 s) and d021
+#: (16.6 kg onto a 1.14 m table), whose knee turns three times.
 #: Not strict: a lift that starts passing does not fail the suite.
-UNSOLVED = {"d005", "d016-light", "d018"}
-NOT_SMOOTH = {"d004-short"}
+UNSOLVED: set[str] = set()
+NOT_SMOOTH = {"d005", "d021"}
 
 
 def _param(draw_id: str, known: set[str] = frozenset(), why: str = ""):

@@ -103,8 +103,8 @@ def test_the_default_solve_starts_from_the_atlas_and_meets_the_task(paper_soluti
 
 
 @pytest.mark.parametrize("jerk_weight", [pytest.param(30.0, marks=pytest.mark.xfail(
-    strict=False, reason="issue 19: at jerk weight 30 the atlas start (lifts built at 10) "
-    "lands 2.3 % above the cold path's optimum on the paper lift (0.943 against 0.921)")),
+    strict=False, reason="issue 19: at jerk weight 30 the atlas start (lifts built at 100) "
+    "lands 2.3 % above the cold path's optimum on the paper lift (0.942 against 0.921)")),
     pytest.param(100.0, marks=pytest.mark.xfail(
     strict=False, reason="issue 19: at the default jerk weight 100 the cold path's warm "
     "stage from the coarse grid fails on the paper lift (fatrop's line search), the fine "
@@ -148,7 +148,7 @@ def test_warm_stages_stop_at_their_budget_and_the_next_start_is_tried(monkeypatc
     warm = [s for s in sol.stages if s.name == "warm"]
     # Each budget holds, restoration included (fatrop kept its options).
     assert len(warm) >= 2 and all(s.iterations <= 3 for s in warm[:2]), sol.stages
-    assert len(sol.extra["warm_start"]["tried"]) == 2
+    assert len(sol.extra["warm_start"]["tried"]) == sc.options.atlas_starts
     assert sol.success, sol.summary()  # the coarse and cold stages take over
 
 
