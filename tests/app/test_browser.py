@@ -72,16 +72,20 @@ def test_the_first_lift_plays_in_3d(page):
     frame = page.frame_locator("#playback")
     frame.locator("canvas").first.wait_for(timeout=60_000)
     page.wait_for_timeout(1500)  # a few animation frames
+    assert_drawn(page)
+    assert page.outside_requests == [], "nothing is fetched from outside the workbench"
+
+
+def assert_drawn(page) -> None:
+    """The playback frame's 3-D view (left of its curves panel) is shaded, not blank."""
     from PIL import Image
 
     png = page.locator("#playback").screenshot()
     pixels = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
-    # Left of the curves panel: the 3-D view only.
     view = pixels[60:, : int(pixels.shape[1] * 0.6)]
     colours = len({tuple(c) for c in view.reshape(-1, 3)[::7]})
     assert colours > 200, "the 3-D view is not blank: body, box, table and floor are shaded"
     assert view.std() > 15
-    assert page.outside_requests == [], "nothing is fetched from outside the workbench"
 
 
 def _set(page, name: str, value: str) -> None:
@@ -125,6 +129,23 @@ def test_verdict_numbers_equal_the_cli_s(page, server, tmp_path, capsys):
     assert (f"female {shown['capable-female']}, male {shown['capable-male']}") in report
     # The playback was shot after a table-height change: the workbench's screenshot.
     assert page.outside_requests == []
+
+
+def test_a_pinned_design_and_the_current_one_play_together(page):
+    page.click("#pin")
+    pinned = page.evaluate("document.body.dataset.job")
+    _set(page, "top_height", "1.0")
+    assert wait_for_solve(page, pinned) == "lift"
+    compare = page.inner_text("#compare-body")
+    assert "L5/S1" in compare, "the verdicts' differences are listed"
+    page.click("#both")
+    page.wait_for_function("document.querySelector('#playback').src.includes('/api/compare/')")
+    frame = page.frame_locator("#playback")
+    frame.locator("canvas").first.wait_for(timeout=60_000)
+    page.wait_for_timeout(1500)
+    assert_drawn(page)
+    page.click("#single")
+    page.wait_for_function("document.querySelector('#playback').src.includes('/api/result/')")
 
 
 def test_bad_input_shows_its_message_at_its_field(page):
