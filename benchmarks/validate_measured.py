@@ -583,6 +583,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="Options.jerk_weight (default: liftsim's)")
     parser.add_argument("--jerk-change-weight", type=float, default=None,
                         help="Options.jerk_change_weight (default: liftsim's)")
+    parser.add_argument("--criterion", default=None,
+                        help="Options.criterion (default: liftsim's, the paper's effort)")
     parser.add_argument("--strength", choices=("paper", "population"), default="paper",
                         help="the subject's strength: liftsim's paper strengths, or a "
                              "population's (age from subjects_info.xlsx, sex from --sex)")
@@ -610,7 +612,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.limit:
         lifts = lifts[: args.limit]
     weights = {k: v for k, v in (("jerk_weight", args.jerk_weight),
-                                 ("jerk_change_weight", args.jerk_change_weight)) if v is not None}
+                                 ("jerk_change_weight", args.jerk_change_weight),
+                                 ("criterion", args.criterion)) if v is not None}
     options = Options(intervals=args.intervals,
                       constraints=Constraints().without(*args.without), **weights)
     off = ", ".join(args.without) or "none"
