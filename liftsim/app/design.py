@@ -20,6 +20,9 @@ from collections.abc import Mapping
 from typing import Any
 
 from liftsim._validation import check_bool, check_int, check_range
+from liftsim.body.dynamics import dynamics_for
+from liftsim.body.model import POINT_INDEX, load_model
+from liftsim.body.posture import resolve_posture
 from liftsim.errors import InputError
 from liftsim.scenario import Scenario, scenario_from_dict
 from liftsim.sweep.population import STATURE
@@ -238,10 +241,6 @@ def held_box_center(scenario: Scenario, posture: Any, field: str) -> tuple[float
     """
     if posture.box_center is not None:
         return float(posture.box_center[0]), float(posture.box_center[1])
-    from liftsim.body.dynamics import dynamics_for
-    from liftsim.body.model import POINT_INDEX, load_model
-    from liftsim.body.posture import resolve_posture
-
     s = scenario.subject
     dynamics = dynamics_for(load_model(s.height, s.mass))
     q = resolve_posture(posture, dynamics, s, scenario.task.load, field)
