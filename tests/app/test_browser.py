@@ -11,6 +11,7 @@ import io
 import json
 import shutil
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -76,14 +77,24 @@ def test_the_first_lift_plays_in_3d(page):
     assert page.outside_requests == [], "nothing is fetched from outside the workbench"
 
 
-def assert_drawn(page) -> None:
-    """The playback frame's 3-D view (left of its curves panel) is shaded, not blank."""
+def assert_drawn(page, within_s: float = 30.0) -> None:
+    """The playback frame's 3-D view (left of its curves panel) is shaded, not blank.
+
+    Software WebGL on a loaded machine can take seconds for its first frames
+    (two lifts' meshes for a comparison), so the view is looked at again, each
+    second, until ``within_s`` has passed.
+    """
     from PIL import Image
 
-    png = page.locator("#playback").screenshot()
-    pixels = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
-    view = pixels[60:, : int(pixels.shape[1] * 0.6)]
-    colours = len({tuple(c) for c in view.reshape(-1, 3)[::7]})
+    deadline = time.monotonic() + within_s
+    while True:
+        png = page.locator("#playback").screenshot()
+        pixels = np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+        view = pixels[60:, : int(pixels.shape[1] * 0.6)]
+        colours = len({tuple(c) for c in view.reshape(-1, 3)[::7]})
+        if (colours > 200 and view.std() > 15) or time.monotonic() > deadline:
+            break
+        page.wait_for_timeout(1000)
     assert colours > 200, "the 3-D view is not blank: body, box, table and floor are shaded"
     assert view.std() > 15
 
