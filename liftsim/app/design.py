@@ -24,6 +24,7 @@ from liftsim.body.dynamics import dynamics_for
 from liftsim.body.model import POINT_INDEX, load_model
 from liftsim.body.posture import resolve_posture
 from liftsim.errors import InputError
+from liftsim.ocp.formulation.preflight import points_at_rest
 from liftsim.scenario import Scenario, scenario_from_dict
 from liftsim.sweep.population import STATURE
 from liftsim.task import Table, check_layout
@@ -244,9 +245,8 @@ def held_box_center(scenario: Scenario, posture: Any, field: str) -> tuple[float
     s = scenario.subject
     dynamics = dynamics_for(load_model(s.height, s.mass))
     q = resolve_posture(posture, dynamics, s, scenario.task.load, field)
-    zero = [0.0] * len(q)
-    grip = dynamics.points(q, zero, zero)[0][:, POINT_INDEX["grip"]]
-    return round(float(grip[0]), 4), round(float(grip[2]), 4)
+    grip = points_at_rest(dynamics, q)[:, POINT_INDEX["grip"]]
+    return round(float(grip[0]), 4), round(float(grip[1]), 4)
 
 
 def _toml_value(value: Any) -> str:

@@ -431,9 +431,7 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
             # A neighbour's optimum can lead to another local optimum than the atlas's
             # start (a sweep case ended 1.4 % above its cold solve): the better of both.
             other, found = _from_atlas(run, dynamics, 1)
-            if other is not None and other.success and (other.stats.objective
-                                                          < result.stats.objective):
-                result, origin = other, {**origin, "used": False, "after": found}
+            result, origin = _lower(result, origin, other, found)
     # Some stage always runs, even past the time limit (its answer is reported as stopped).
     if use_atlas and not _solved(result) and not run.out_of_time():
         stage, found = _from_atlas(run, dynamics, options.atlas_starts)
@@ -459,12 +457,10 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
         if guess is not None:
             stage = _warm_stages(run, dynamics, guess)
             found["used"] = stage.success
-            if not by_way_out:
-                result, origin = _adopt(result, origin, stage, found)
-            elif stage.success and stage.stats.objective < result.stats.objective:
-                result, origin = stage, {**origin, "used": False, "after": found}
+            if by_way_out:
+                result, origin = _lower(result, {**origin, "after": found}, stage, found)
             else:
-                origin = {**origin, "after": found}
+                result, origin = _adopt(result, origin, stage, found)
     if result is None or (not result.success and not run.out_of_time() and not coarse_ran):
         # The cold stages on the fine grid only when no coarse pass ran: where the
         # cold stages failed on 15 intervals they failed on 50 too, 5x dearer.
@@ -551,6 +547,18 @@ def _adopt(result: SolvedStage | None, origin: dict | None, stage: SolvedStage, 
     """
     result = stage if result is None or stage.success else result
     return result, found if origin is None else {**origin, "after": found}
+
+
+def _lower(result: SolvedStage, origin: dict, other: SolvedStage | None, found: dict
+           ) -> tuple[SolvedStage, dict]:
+    """The solved ``result``, or ``other`` when it solved with a lower criterion.
+
+    Two starts of the same task can end in different local optima; the lower
+    one is kept, and the start record then names ``other``'s (``found``).
+    """
+    if other is not None and other.success and other.stats.objective < result.stats.objective:
+        return other, {**origin, "used": False, "after": found}
+    return result, origin
 
 
 def _solved(stage: SolvedStage | None) -> bool:
