@@ -5,8 +5,10 @@ Run ``python -m liftsim.sweep.atlas_build [--count 300] [--path PATH] [--time-li
 A path other than the installed atlas's builds a new atlas whose solves start
 from the installed one (each draw's nearest lifts), which is how the atlas was
 rebuilt at jerk weight 100: ``--count 600 --time-limit 12`` into a new file,
-then copied over ``atlas.json`` (the 16 grid lifts of the old file, the only
-ones without a table, were carried over).
+then copied over ``atlas.json``. The 16 grid lifts of the old file (the only
+ones without a table) are not draws of :data:`SEED`: they were carried over and
+solved again at 100 from their tasks, which their stored features give
+exactly (the paper's subject and the median woman, a 0.3 m box).
 
 The atlas's lifts are drawn from the working population with
 :func:`liftsim.sweep.population.draw` under :data:`SEED`, which the population
