@@ -113,14 +113,24 @@ def test_iteration_limit_and_time_limit_are_obeyed():
     assert [s.name for s in sol.stages] == ["smooth", "time-limit"]
 
 
-def test_fatrop_stops_after_its_stage_at_the_time_limit():
-    # fatrop takes no wall-time limit: the smooth stage runs out, then the solve stops
-    # and must not call the smooth answer (no table rule) a solution.
+def test_fatrop_stage_is_cut_to_the_time_left():
+    # fatrop takes no wall-time limit: the time left becomes its iteration budget
+    # (a power of two, at a prior cost per iteration), the stage stops there, and
+    # the solve must not call the smooth answer (no table rule) a solution.
+    from liftsim.ocp.strategy.stages import DEADLINE_MARGIN, PRIOR_SECONDS_PER_ITERATION
+
     sc, options = _options("fatrop", time_limit=0.01)
     sol = solve(sc.subject, sc.task, options)
     assert not sol.success and sol.status == "iteration_limit"
     assert [s.name for s in sol.stages] == ["smooth", "time-limit"]
-    assert "time limit" in sol.message and sol.stages[0].status == "success"
+    assert "time limit" in sol.message
+    # fatrop counts one iteration past its max_iter
+    assert sol.stages[0].status == "iteration_limit" and sol.stages[0].iterations <= 2
+    # a limit worth 20 prior iterations of this grid allows 16 at most
+    per = PRIOR_SECONDS_PER_ITERATION * N
+    sol = solve(sc.subject, sc.task, replace(options, time_limit=20 * DEADLINE_MARGIN * per))
+    first = sol.stages[0]
+    assert first.name == "smooth" and first.iterations <= 17
 
 
 def test_fatrop_reports_every_iteration_and_prints_nothing(cold, capsys):

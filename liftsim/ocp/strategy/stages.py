@@ -96,6 +96,13 @@ class SolvedStage:
         return not self.success and self.solver == "fatrop" and self.start is not None
 
 
+#: fatrop's cost per iteration and interval before one is measured [s]: about
+#: twice the paper lift's on a quiet machine (9 ms at 50 intervals).
+PRIOR_SECONDS_PER_ITERATION = 4e-4
+#: the budget left for fatrop assumes iterations this much slower than measured
+DEADLINE_MARGIN = 1.2
+
+
 class StageRunner:
     """Runs the stages of one solve: bounds, solver choice, fallback, statistics, progress."""
 
@@ -109,6 +116,8 @@ class StageRunner:
         self._unclaimed_build = 0.0
         self.deadline = (None if options.time_limit is None
                          else _time.perf_counter() + options.time_limit)
+        #: measured seconds per fatrop iteration, by number of intervals
+        self._per_iteration: dict[int, float] = {}
         lo, hi = subject.rom_rad()
         vel = subject.velocity_limit.as_array()
         self.limits = {"rom_lower": lo, "rom_upper": hi, "velocity": vel,
@@ -151,6 +160,26 @@ class StageRunner:
                         return_status=reason, iterations=0, solve_time_s=0.0, build_time_s=0.0)
         self.stats.append(stats)
         return replace(after, stats=stats)
+
+    def _within_deadline(self, problem: StageProblem, budget: int | None) -> int | None:
+        """The stage's iteration budget, cut so that fatrop stops near the deadline.
+
+        fatrop takes no time limit and cannot be interrupted, so the time left
+        becomes iterations, at the cost per iteration measured in this solve (a
+        cautious prior before the first stage). The cut budget is rounded down
+        to a power of two: every distinct budget is another nlpsol to build.
+        """
+        if self.deadline is None:
+            return budget
+        per = self._per_iteration.get(problem.n, PRIOR_SECONDS_PER_ITERATION * problem.n)
+        fits = int((self.deadline - _time.perf_counter()) / (DEADLINE_MARGIN * per))
+        if budget is not None and budget <= fits or fits >= self.options.max_iterations:
+            return budget
+        return 1 << max(fits, 1).bit_length() - 1
+
+    def _measured(self, problem: StageProblem, seconds: float, count: int) -> None:
+        if count >= 5:  # a short stage's time is mostly set-up
+            self._per_iteration[problem.n] = seconds / count
 
     def out_of_time(self) -> bool:
         """Whether the solve's time limit has passed."""
@@ -208,6 +237,8 @@ class StageRunner:
                max_iterations: int | None = None) -> SolvedStage:
         lbx, ubx, lbg, ubg = bnds
         options = self.options
+        if solver_name == "fatrop":
+            max_iterations = self._within_deadline(problem, max_iterations)
         if max_iterations is not None and max_iterations < options.max_iterations:
             options = replace(options, max_iterations=max_iterations)
         left = None if self.deadline is None else max(self.deadline - _time.perf_counter(),
@@ -239,6 +270,8 @@ class StageRunner:
             sol = solver(**args)
         elapsed = _time.perf_counter() - start
         raw = solver.stats()
+        if solver_name == "fatrop":
+            self._measured(problem, elapsed, iterations(raw))
         status, message = status_of(raw, options.max_iterations)
         w = np.array(sol["x"]).ravel()
         if status == "success" and _violation(problem, w, self.params, lbx, ubx, lbg, ubg) > 1e-5:
