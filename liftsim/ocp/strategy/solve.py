@@ -160,7 +160,8 @@ def warm_iteration_budget(intervals: int) -> int:
 
 
 def _warm_stages(run: StageRunner, dynamics: Dynamics,
-                 guess: Solution | atlas.AtlasLift, relax: tuple[str, ...] = ()) -> SolvedStage:
+                 guess: Solution | atlas.AtlasLift | _Motion, relax: tuple[str, ...] = (),
+                 name: str = "warm") -> SolvedStage:
     """Start from a known motion (a neighbouring solution, an atlas lift).
 
     With the guess's own decision vector and multipliers (same problem shape):
@@ -170,6 +171,7 @@ def _warm_stages(run: StageRunner, dynamics: Dynamics,
     sample needs one. Every stage has :func:`warm_iteration_budget`; a fatrop
     failure is left to the caller, who has other starts to try first. ``relax``:
     constraint groups left out (:meth:`StageRunner.run`), with no switch rounds.
+    ``name``: the first stage's name in the statistics, without ``relax``.
     """
     o, t, s = run.options, run.task, run.subject
     budget = warm_iteration_budget(o.intervals)
@@ -185,7 +187,7 @@ def _warm_stages(run: StageRunner, dynamics: Dynamics,
     problem = run.problem(dynamics, _structure(o, t, s, "modes"))
     w = problem.pack(*_motion_of(guess, run), run.params)
     schedule = sched.from_values(sched.alternatives(problem, w, run.params))
-    name = "warm" if not relax else "without-" + "+".join(relax)
+    name = name if not relax else "without-" + "+".join(relax)
     stage = run.run(name, problem, w, schedule, warm=True, fallback=False,
                     max_iterations=budget, relax=relax)
     stage = _continued(run, stage, budget, relax)
@@ -472,7 +474,9 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
         # on the fine grid a failed solve goes on to find the blocking rule instead.
         result = run.ipopt_retry(result, IPOPT_BUDGET)
     if not result.success and use_atlas and not run.out_of_time():
-        result = _diagnose(run, dynamics, result, via)
+        result, found = _diagnose(run, dynamics, result, via)
+        if found is not None:
+            result, origin = _adopt(None, origin, result, found)
     if not result.success and use_atlas and run.out_of_time() and result.stats.name != "time-limit":
         result = run.stop(result, "time limit reached: no start solved the task in time, and "
                                   "the rule that blocks it was not found")
@@ -500,7 +504,7 @@ def _suspects(run: StageRunner, failed: SolvedStage) -> list[tuple[str, ...]]:
 
 
 def _diagnose(run: StageRunner, dynamics: Dynamics, failed: SolvedStage,
-              via: _Motion | None = None) -> SolvedStage:
+              via: _Motion | None = None) -> tuple[SolvedStage, dict | None]:
     """Which rule blocks a task no start could solve: the answer without it, marked infeasible.
 
     Each suspect family of rules (:func:`_suspects`) is left out in
@@ -508,11 +512,13 @@ def _diagnose(run: StageRunner, dynamics: Dynamics, failed: SolvedStage,
     under the table, ``via``). The first that lets the lift solve is the
     answer: the returned stage holds that motion, with the task's full bounds,
     so the solution's violations (and ``blocking``) show which rule it breaks
-    and by how much. If none does, the failed stage is returned as it was.
+    and by how much, unless the whole task then solves from that motion
+    (:func:`_restored`). If none does, the failed stage is returned as it was.
+    The second value is the start record of a restored solution, else None.
     """
     guesses = _atlas_guesses(run.subject, run.task, dynamics, run.q0, run.q1, 1)
     if via is None and not guesses:
-        return failed
+        return failed, None
     lift = guesses[0][0] if guesses else via
     for family in _suspects(run, failed):
         if run.out_of_time():
@@ -526,7 +532,11 @@ def _diagnose(run: StageRunner, dynamics: Dynamics, failed: SolvedStage,
         rule = max(broken, key=broken.get)
         if broken[rule] <= 1e-6:
             # Solved with every rule met after all: a start the cascade lacked.
-            return full
+            return full, None
+        restored = _restored(run, dynamics, stage)
+        if restored is not None:
+            return restored, {"from": f"the lift without {' and '.join(family)}",
+                              "used": True}
         message = (f"infeasible: without {' and '.join(family)} the lift solves, and it "
                    f"then breaks {rule} by {broken[rule]:.3g} ({UNITS.get(rule, '-')}); "
                    "no motion found keeps every rule")
@@ -534,8 +544,25 @@ def _diagnose(run: StageRunner, dynamics: Dynamics, failed: SolvedStage,
                         return_status=message, iterations=0, solve_time_s=0.0,
                         build_time_s=0.0)
         run.stats.append(stats)
-        return replace(full, stats=stats)
-    return failed
+        return replace(full, stats=stats), None
+    return failed, None
+
+
+def _restored(run: StageRunner, dynamics: Dynamics, relaxed: SolvedStage) -> SolvedStage | None:
+    """The whole task solved warm from the answer of a stage that left rules out, or None.
+
+    That answer often breaks the left-out rule only slightly (the paper lift from
+    the coarse grid: balance by 0.003, where the atlas start solves it), and it is
+    a nearer start than any the cascade had: a task is called infeasible only
+    after the whole task failed from there too.
+    """
+    if run.out_of_time():
+        return None
+    nodes = relaxed.problem.unpack(relaxed.w)
+    time = np.linspace(0.0, run.task.duration, relaxed.problem.n + 1)
+    motion = _Motion(time, nodes["q"], nodes["qd"], nodes["qdd"], nodes["jerk"])
+    stage = _warm_stages(run, dynamics, motion, name="restored")
+    return stage if stage.success else None
 
 
 def _adopt(result: SolvedStage | None, origin: dict | None, stage: SolvedStage, found: dict
