@@ -64,7 +64,7 @@ def main() -> None:
     parse = median_time(lambda: pin.buildModelFromXML(urdf), 20)
 
     def load_uncached():
-        lm.load_model.cache_clear()
+        lm._load_model.cache_clear()
         lm.render_urdf.cache_clear()
         return lm.load_model(*SUBJECT)
 

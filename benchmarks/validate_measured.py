@@ -78,9 +78,10 @@ from liftsim.analysis.boxlifting_io import read_subjects
 from liftsim.analysis.kinetics import CUTOFF_HZ, compare_kinetics, inverse_dynamics
 from liftsim.analysis.measured import SEGMENT_LABELS, compare
 from liftsim.body.angles import segment_deg_to_joint
+from liftsim.body.anthropometry import GRIP_ALONG_HAND
 from liftsim.body.dynamics import Dynamics, dynamics_for
 from liftsim.body.model import POINT_NAMES, load_model
-from liftsim.body.posture import static_cop
+from liftsim.body.posture import end_postures, static_cop
 from liftsim.errors import InfeasibleError, InputError, LiftsimError
 from liftsim.ocp.strategy.solve import solve
 from liftsim.options import CONSTRAINT_CLASSES, Constraints, Options
@@ -113,7 +114,8 @@ def widened_subject(lift: BoxLift, margin_deg: float, extra_rad: np.ndarray | No
 
 
 def _dynamics(lift: BoxLift) -> Dynamics:
-    return dynamics_for(load_model(lift.height, lift.mass))
+    return dynamics_for(load_model(lift.height, lift.mass,
+                                   grip_along_hand=lift.grip_along_hand))
 
 
 def end_joint_angles(task: Task) -> np.ndarray:
@@ -233,6 +235,40 @@ def adapt_task(lift: BoxLift, task: Task, margin: float) -> tuple[Task, list[str
     return replace(task, **changes), notes
 
 
+def fitted_grip(lift: BoxLift, table_mode: str, margin: float, rom_margin: float,
+                strength: dict | None, contact_tolerance: float, step: float = 0.01
+                ) -> tuple[BoxLift, Task, list[str]]:
+    """The lift's task, its grip brought nearer the hand until the end boxes clear floor and table.
+
+    On the model's body (Winter's segment lengths, not the subject's) the
+    measured end postures put a box held at its measured place beyond the wrist
+    up to about a centimetre into the floor or the table top. The grip is then
+    moved towards the paper's 0.5 hand lengths in ``step`` steps, to the first
+    place where liftsim accepts both end postures, and the change is noted.
+
+    Returns:
+        The lift with that grip, its task (end postures leant back as
+        :func:`adapt_task` does) and the notes.
+    """
+    measured = lift.grip_along_hand
+    places = np.arange(measured, min(measured, GRIP_ALONG_HAND) - 1e-9, -step)
+    for k, place in enumerate(places):
+        fitted = replace(lift, grip_along_hand=round(float(place), 4))
+        task, notes = adapt_task(fitted, fitted.task(table=task_table(fitted, table_mode)),
+                                 margin)
+        subject = widened_subject(fitted, rom_margin, end_joint_angles(task), strength)
+        try:
+            end_postures(subject, task, _dynamics(fitted), contact_tolerance)
+        except InputError:
+            if k == len(places) - 1:
+                raise
+            continue
+        if k:
+            notes.append(f"grip {fitted.grip_along_hand:.2f} (measured {measured:.2f})")
+        return fitted, task, notes
+    raise AssertionError("unreachable: the last place raises")
+
+
 def task_table(lift: BoxLift, mode: str) -> Table | None:
     """The table of the task, see the module docstring."""
     if mode == "none":
@@ -292,10 +328,11 @@ def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float
            "height_m": lift.height, "mass_kg": lift.mass, "blend_rmse_deg": blend_rmse(lift),
            "relaxed": [], "adapted": []}
     try:
-        task = lift.task(table=task_table(lift, table_mode))
         margin = options.stability_margin if options.constraints.stability else 0.0
-        task, notes = adapt_task(lift, task, margin)
+        lift, task, notes = fitted_grip(lift, table_mode, margin, rom_margin, strength,
+                                        options.contact_tolerance)
         row["adapted"] += notes
+        row["grip_along_hand"] = lift.grip_along_hand
         q = end_joint_angles(task)
         subject = widened_subject(lift, rom_margin, q, strength)
         row["strength"] = subject.strength_label()
@@ -592,6 +629,10 @@ def main(argv: list[str] | None = None) -> int:
                         help="assumed sex for --strength population (the data give none)")
     parser.add_argument("--percentile", type=float, default=50.0,
                         help="strength percentile for --strength population")
+    parser.add_argument("--grip", choices=("paper", "measured"), default="paper",
+                        help="where the model holds the box centre: the paper's middle of "
+                             "the hand, or each lift's measured place beyond the wrist "
+                             "(Task.grip_along_hand)")
     parser.add_argument("--cutoff-hz", type=float, default=CUTOFF_HZ,
                         help="low-pass cut-off of the inverse dynamics [Hz]")
     parser.add_argument("--json", type=Path, default=None, help="write every row here")
@@ -611,6 +652,12 @@ def main(argv: list[str] | None = None) -> int:
     lifts = load_dataset(args.data_dir, tuple(args.subjects), events=args.events)
     if args.limit:
         lifts = lifts[: args.limit]
+    if args.grip == "measured":
+        lifts = [replace(lift, grip_along_hand=round(lift.measured_grip_along_hand, 3))
+                 for lift in lifts]
+        grips = [lift.grip_along_hand for lift in lifts]
+        print(f"grip: measured, {min(grips):.2f}-{max(grips):.2f} hand lengths beyond the "
+              f"wrist (median {float(np.median(grips)):.2f})")
     weights = {k: v for k, v in (("jerk_weight", args.jerk_weight),
                                  ("jerk_change_weight", args.jerk_change_weight),
                                  ("criterion", args.criterion)) if v is not None}

@@ -30,7 +30,7 @@ from liftsim.analysis.peaks import ExactPeaks, exact_peaks, moments_and_strength
 from liftsim.analysis.sensitivity import active_groups
 from liftsim.analysis.verdict import Verdict, verdict
 from liftsim.body.dynamics import dynamics_for
-from liftsim.body.model import JOINT_NAMES, load_model
+from liftsim.body.model import JOINT_NAMES, model_for
 from liftsim.errors import InputError, LiftsimError
 from liftsim.ocp.formulation.motion import sample
 from liftsim.options import Options
@@ -256,7 +256,7 @@ class Solution:
         """
         t = np.asarray(t, dtype=float)
         q, qd, qdd = sample(self.time, self.q, self.qd, self.qdd, self.jerk, t)
-        dyn = dynamics_for(load_model(self.subject.height, self.subject.mass))
+        dyn = dynamics_for(model_for(self.subject, self.task))
         return derived(dyn, self.task, q, qd, qdd) | {"time": t}
 
     def dense(self, per_interval: int = 10) -> dict[str, np.ndarray]:

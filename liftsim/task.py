@@ -152,6 +152,12 @@ class Task:
         tolerance: collision tolerance delta [m]
         niosh: the work conditions the NIOSH lifting equation needs (frequency,
             duration, coupling, asymmetry, control at the destination)
+        grip_along_hand: where the box centre (and the load) lies beyond the
+            wrist, along the forearm [hand lengths], in [0, 2]. 0.5, the middle
+            of the hand, is the paper's hand at the box centre; a box held by
+            its sides hangs further out: the measured floor-to-table lifts of
+            the Beca-Filip/box-lifting data put its centre 0.75-1.1 hand lengths
+            beyond the wrist marker (``docs/validation.md``).
     """
 
     load: float
@@ -163,8 +169,10 @@ class Task:
     table: Table | None = None
     tolerance: float = 0.02
     niosh: NioshConditions = field(default_factory=NioshConditions)
+    grip_along_hand: float = GRIP_ALONG_HAND
 
     def __post_init__(self) -> None:
+        check_range("task.grip_along_hand", self.grip_along_hand, 0.0, 2.0, "hand lengths")
         check_range("task.load", self.load, 0.0, 60.0, "kg")
         check_range("task.box_width", self.box_width, 0.0, 1.5, "m", low_open=True)
         check_range("task.box_height", self.box_height, 0.0, 1.5, "m", low_open=True)
@@ -208,7 +216,7 @@ def check_layout(task: Task, height: float) -> None:
                          hint="the table would stand through the body")
     ankle_z = LANDMARK_HEIGHT["ankle"] * height
     reach = height * (LENGTH["shank"] + LENGTH["thigh"] + LENGTH["trunk"] + LENGTH["upper_arm"]
-                      + LENGTH["forearm"] + GRIP_ALONG_HAND * LENGTH["hand"])
+                      + LENGTH["forearm"] + task.grip_along_hand * LENGTH["hand"])
     half_w, half_h = task.box_width / 2, task.box_height / 2
     for name in ("start", "end"):
         center = getattr(task, name).box_center

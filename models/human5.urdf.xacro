@@ -24,7 +24,8 @@
 
   Assumptions not from Winter (also in liftsim/anthropometry.py): the ankle is
   above the foot at 25 % of foot length from the heel; the grip (box centre) is
-  half a hand length beyond the wrist; L5/S1 is on the hip-shoulder line, 10 % of
+  grip_along_hand hand lengths beyond the wrist, along the forearm (default half,
+  the middle of the hand); L5/S1 is on the hip-shoulder line, 10 % of
   the trunk length above the hip.
 
   Out-of-plane inertias do not enter sagittal dynamics; they are set so that each
@@ -35,6 +36,8 @@
   <xacro:arg name="mass" default="96.8"/>
   <!-- "mesh": example-robot-data human_description meshes; "simple": shapes only -->
   <xacro:arg name="visual" default="mesh"/>
+  <!-- the box centre beyond the wrist, along the forearm [hand lengths] -->
+  <xacro:arg name="grip_along_hand" default="0.5"/>
 
   <xacro:property name="H" value="$(arg height)"/>
   <xacro:property name="M" value="$(arg mass)"/>
@@ -277,5 +280,5 @@
                        length="${L_hand}" zc="${-L_farm - 0.5 * L_hand}"/>
   </link>
   <xacro:point_frame name="wrist" parent="forearm" xyz="0 0 ${-L_farm}"/>
-  <xacro:point_frame name="grip" parent="forearm" xyz="0 0 ${-L_farm - 0.5 * L_hand}"/>
+  <xacro:point_frame name="grip" parent="forearm" xyz="0 0 ${-L_farm - $(arg grip_along_hand) * L_hand}"/>
 </robot>

@@ -47,7 +47,8 @@ from liftsim.analysis.boxlifting_io import (
     read_segmentation,
     read_subjects,
 )
-from liftsim.analysis.measured import MeasuredLift, task_from_measured
+from liftsim.analysis.measured import MARKERS, MeasuredLift, task_from_measured
+from liftsim.body.anthropometry import GRIP_ALONG_HAND, LENGTH
 from liftsim.errors import InputError
 from liftsim.subject import Subject
 from liftsim.task import Table, Task
@@ -105,6 +106,9 @@ class BoxLift:
             box starts level with the feet
         facing: s, +1 if the subject faces capture +X, -1 if -X
         box_width, box_height, load: the box [m, m, kg]
+        grip_along_hand: where the model holds the box centre beyond the wrist
+            [hand lengths] (``Task.grip_along_hand``); the paper's 0.5 unless set,
+            for example to :attr:`measured_grip_along_hand`
     """
 
     measured: MeasuredLift
@@ -126,6 +130,7 @@ class BoxLift:
     box_width: float = BOX_WIDTH
     box_height: float = BOX_HEIGHT
     load: float = BOX_MASS
+    grip_along_hand: float = GRIP_ALONG_HAND
 
     @property
     def name(self) -> str:
@@ -142,6 +147,25 @@ class BoxLift:
         """Highest box-centre height during the lift [m]."""
         return float(np.max(self.box_center[:, 1]))
 
+    @property
+    def measured_grip_along_hand(self) -> float:
+        """Where the measured box centre lies beyond the wrist marker [hand lengths].
+
+        Its distance along the forearm (elbow to wrist marker), averaged over the
+        lift, in units of the model's hand length (Winter's 0.108 of height).
+        The box of these lifts hangs below the hands: its centre lies 0.75-1.1
+        hand lengths beyond the wrist, where the paper's hand holds it at 0.5.
+        """
+        points = self.measured.joint_positions
+        if points is None:
+            raise InputError("measured.joint_positions", None,
+                             "the landmark positions (the grip is measured from them)")
+        elbow, wrist = points[:, MARKERS.index("elbow")], points[:, MARKERS.index("wrist")]
+        along = wrist - elbow
+        along /= np.linalg.norm(along, axis=1, keepdims=True)
+        reach = np.sum((self.box_center - wrist) * along, axis=1)
+        return float(np.mean(reach) / (LENGTH["hand"] * self.height))
+
     def subject(self, **kwargs: object) -> Subject:
         """The liftsim subject of this height and mass (other fields from ``kwargs``)."""
         return Subject(height=self.height, mass=self.mass, **kwargs)
@@ -155,7 +179,8 @@ class BoxLift:
             tolerance: collision tolerance [m]
         """
         return task_from_measured(self.measured, self.load, self.box_width, self.box_height,
-                                  self.table if table is None else table, tolerance)
+                                  self.table if table is None else table, tolerance,
+                                  self.grip_along_hand)
 
 
 def _marker(trial: MarkerTrial, landmark: str) -> np.ndarray:

@@ -8,7 +8,7 @@ import numpy as np
 
 from liftsim.analysis.niosh import NioshResult, multipliers, niosh_from_positions
 from liftsim.body.dynamics import dynamics_for
-from liftsim.body.model import load_model
+from liftsim.body.model import model_for
 from liftsim.body.posture import end_postures
 from liftsim.subject import Subject
 from liftsim.task import Task
@@ -20,7 +20,7 @@ def hand_positions(subject: Subject, task: Task) -> tuple[np.ndarray, np.ndarray
     The postures are resolved as :func:`liftsim.solve` does (segment angles, or
     inverse kinematics for box positions), so the geometry is the solved one.
     """
-    dynamics = dynamics_for(load_model(subject.height, subject.mass))
+    dynamics = dynamics_for(model_for(subject, task))
     q0, q1 = end_postures(subject, task, dynamics)
     grip = dynamics.positions(("grip",))
     return (np.array(grip(q0)).ravel()[[0, 2]], np.array(grip(q1)).ravel()[[0, 2]])

@@ -25,7 +25,7 @@ from liftsim._validation import check_range
 from liftsim.analysis.derived import derived
 from liftsim.analysis.measured import MeasuredLift
 from liftsim.body.dynamics import dynamics_for
-from liftsim.body.model import JOINT_NAMES, load_model
+from liftsim.body.model import JOINT_NAMES, model_for
 from liftsim.errors import InputError
 from liftsim.subject import Subject
 from liftsim.task import Task
@@ -86,7 +86,7 @@ def inverse_dynamics(measured: MeasuredLift, subject: Subject, task: Task,
     q = smooth(np.unwrap(measured.joint_angles_rad, axis=0), dt, cutoff_hz)
     qd = np.gradient(q, dt, axis=0)
     qdd = np.gradient(qd, dt, axis=0)
-    dynamics = dynamics_for(load_model(subject.height, subject.mass))
+    dynamics = dynamics_for(model_for(subject, task))
     out = derived(dynamics, task, q, qd, qdd)
     out["time"] = np.asarray(time - time[0])
     return out

@@ -26,8 +26,9 @@ import numpy as np
 from liftsim._validation import read_text_file
 from liftsim.analysis.derived import derived
 from liftsim.body.angles import joint_to_segment_deg, segment_deg_to_joint
+from liftsim.body.anthropometry import GRIP_ALONG_HAND
 from liftsim.body.dynamics import dynamics_for
-from liftsim.body.model import JOINT_NAMES, POINT_NAMES, load_model
+from liftsim.body.model import JOINT_NAMES, POINT_NAMES, model_for
 from liftsim.errors import InputError
 from liftsim.task import Posture, Table, Task
 
@@ -307,7 +308,8 @@ def compare(solution: Any, measured: MeasuredLift, samples: int | None = None) -
 
 def task_from_measured(measured: MeasuredLift, load: float, box_width: float,
                        box_height: float, table: Table | None = None,
-                       tolerance: float = 0.02) -> Task:
+                       tolerance: float = 0.02,
+                       grip_along_hand: float = GRIP_ALONG_HAND) -> Task:
     """The task a measured lift performs: its first and last postures and its duration.
 
     The OCP starts and ends at rest, so a measured lift that is still moving at
@@ -320,6 +322,7 @@ def task_from_measured(measured: MeasuredLift, load: float, box_width: float,
         box_height: box size along z [m]
         table: the destination table, or None
         tolerance: collision tolerance [m]
+        grip_along_hand: where the box centre lies beyond the wrist [hand lengths]
 
     Returns:
         A :class:`~liftsim.task.Task` with segment-angle postures.
@@ -327,6 +330,7 @@ def task_from_measured(measured: MeasuredLift, load: float, box_width: float,
     start, end = measured.segment_angles_deg[0], measured.segment_angles_deg[-1]
     return Task(load=load, box_width=box_width, box_height=box_height,
                 duration=measured.duration, table=table, tolerance=tolerance,
+                grip_along_hand=grip_along_hand,
                 start=Posture(segment_angles_deg=tuple(float(a) for a in start)),
                 end=Posture(segment_angles_deg=tuple(float(a) for a in end)))
 
@@ -353,7 +357,7 @@ def measured_from_solution(solution: Any, samples: int | None = None,
     """
     if samples is None:
         # The node values themselves, not the polynomials evaluated at the nodes.
-        dyn = dynamics_for(load_model(solution.subject.height, solution.subject.mass))
+        dyn = dynamics_for(model_for(solution.subject, solution.task))
         d = derived(dyn, solution.task, solution.q, solution.qd, solution.qdd)
         time = solution.time
     else:

@@ -21,7 +21,7 @@ from typing import Any
 
 from liftsim._validation import check_bool, check_int, check_range
 from liftsim.body.dynamics import dynamics_for
-from liftsim.body.model import POINT_INDEX, load_model
+from liftsim.body.model import POINT_INDEX, model_for
 from liftsim.body.posture import resolve_posture
 from liftsim.errors import InputError
 from liftsim.ocp.formulation.preflight import points_at_rest
@@ -243,7 +243,7 @@ def held_box_center(scenario: Scenario, posture: Any, field: str) -> tuple[float
     if posture.box_center is not None:
         return float(posture.box_center[0]), float(posture.box_center[1])
     s = scenario.subject
-    dynamics = dynamics_for(load_model(s.height, s.mass))
+    dynamics = dynamics_for(model_for(s, scenario.task))
     q = resolve_posture(posture, dynamics, s, scenario.task.load, field)
     grip = points_at_rest(dynamics, q)[:, POINT_INDEX["grip"]]
     return round(float(grip[0]), 4), round(float(grip[1]), 4)

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from liftsim._validation import check_range
+from liftsim.body.anthropometry import GRIP_ALONG_HAND
 from liftsim.body.rendered import cached_render
 from liftsim.errors import InputError, ModelError
 
@@ -49,6 +50,9 @@ GRAVITY = 9.81
 #: Accepted anthropometry; Winter's proportions are for adults.
 HEIGHT_RANGE = (1.0, 2.3)
 MASS_RANGE = (20.0, 250.0)
+#: Where the grip may lie beyond the wrist [hand lengths]: from the wrist to a
+#: hand length past the fingertips.
+GRIP_RANGE = (0.0, 2.0)
 VISUALS = ("mesh", "simple")
 
 
@@ -77,22 +81,28 @@ def example_robot_data_share() -> Path:
 
 
 @functools.lru_cache(maxsize=64)
-def render_urdf(height: float, mass: float, visual: str = "mesh") -> str:
+def render_urdf(height: float, mass: float, visual: str = "mesh",
+                grip_along_hand: float = GRIP_ALONG_HAND) -> str:
     """Render the xacro for one subject; cached by its arguments, here and on disk.
 
     Args:
         height: body height [m]
         mass: body mass [kg]
         visual: ``"mesh"`` for example-robot-data meshes, ``"simple"`` for shapes
+        grip_along_hand: where the grip (the box centre) lies beyond the wrist,
+            along the forearm [hand lengths] (``Task.grip_along_hand``)
 
     Returns:
         The URDF text, with mesh paths as absolute ``file://`` URIs.
     """
     height = check_range("subject.height", height, *HEIGHT_RANGE, "m")
     mass = check_range("subject.mass", mass, *MASS_RANGE, "kg")
+    grip_along_hand = check_range("task.grip_along_hand", grip_along_hand, *GRIP_RANGE,
+                                  "hand lengths")
     if visual not in VISUALS:
         raise InputError("visual", visual, f"one of {VISUALS}")
-    arguments = {"height": repr(height), "mass": repr(mass), "visual": visual}
+    arguments = {"height": repr(height), "mass": repr(mass), "visual": visual,
+                 "grip_along_hand": repr(grip_along_hand)}
     return cached_render(xacro_path(), arguments, lambda: _render(arguments))
 
 
@@ -115,12 +125,14 @@ class HumanModel:
         mass: body mass [kg]
         urdf: the rendered URDF text
         model: the Pinocchio model (fixed base at the feet)
+        grip_along_hand: the grip's place beyond the wrist [hand lengths]
     """
 
     height: float
     mass: float
     urdf: str
     model: object
+    grip_along_hand: float = GRIP_ALONG_HAND
 
     @property
     def nq(self) -> int:
@@ -163,21 +175,45 @@ class HumanModel:
         return cached
 
 
-@functools.lru_cache(maxsize=64)
-def load_model(height: float, mass: float, visual: str = "mesh") -> HumanModel:
+def load_model(height: float, mass: float, visual: str = "mesh",
+               grip_along_hand: float = GRIP_ALONG_HAND) -> HumanModel:
     """Render and load the human model for a subject; cached by its arguments.
 
     Args:
         height: body height [m]
         mass: body mass [kg]
         visual: ``"mesh"`` or ``"simple"``, only affects the visual geometry
+        grip_along_hand: where the grip (the box centre, where the load acts)
+            lies beyond the wrist, along the forearm [hand lengths]; a property
+            of how the task's box is held (``Task.grip_along_hand``). Its
+            place is one of the model's numbers, so it needs no new kernels.
     """
-    import pinocchio as pin
-
     height = check_range("subject.height", height, *HEIGHT_RANGE, "m")
     mass = check_range("subject.mass", mass, *MASS_RANGE, "kg")
-    urdf = render_urdf(height, mass, visual)
+    grip_along_hand = check_range("task.grip_along_hand", grip_along_hand, *GRIP_RANGE,
+                                  "hand lengths")
+    # One cache entry however the arguments were passed (by position or by name).
+    return _load_model(float(height), float(mass), visual, float(grip_along_hand))
+
+
+@functools.lru_cache(maxsize=64)
+def _load_model(height: float, mass: float, visual: str, grip_along_hand: float) -> HumanModel:
+    import pinocchio as pin
+
+    urdf = render_urdf(height, mass, visual, grip_along_hand)
     model = pin.buildModelFromXML(urdf)
     if tuple(model.names[1:]) != JOINT_NAMES:
         raise ModelError(f"unexpected joints {tuple(model.names[1:])}, expected {JOINT_NAMES}")
-    return HumanModel(height=height, mass=mass, urdf=urdf, model=model)
+    return HumanModel(height=height, mass=mass, urdf=urdf, model=model,
+                      grip_along_hand=float(grip_along_hand))
+
+
+def model_for(subject: object, task: object, visual: str = "mesh") -> HumanModel:
+    """The model of a subject holding a task's box: :func:`load_model` of both.
+
+    Args:
+        subject: a :class:`~liftsim.subject.Subject` (height, mass)
+        task: a :class:`~liftsim.task.Task` (``grip_along_hand``)
+        visual: see :func:`load_model`
+    """
+    return load_model(subject.height, subject.mass, visual, task.grip_along_hand)

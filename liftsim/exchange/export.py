@@ -59,7 +59,8 @@ def write_format(solution: Any, fmt: str, path: str | Path, frames: Frames | Non
         raise InputError("format", fmt, f"one of {tuple(FORMATS)}")
     if fmt == "osim":
         return write_osim(path, solution.subject.height, solution.subject.mass,
-                          solution.task.load)
+                          solution.task.load,
+                          grip_along_hand=solution.task.grip_along_hand)
     frames = frames if frames is not None else sample_frames(solution, rate)
     if fmt == "mot":
         return write_mot(solution, path, frames)

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from liftsim._validation import check_range
+from liftsim.body.anthropometry import GRIP_ALONG_HAND
 from liftsim.body.model import GRAVITY, render_urdf
 from liftsim.errors import ModelError
 from liftsim.exchange.axes import TO_OPENSIM
@@ -151,7 +152,8 @@ def _weld(jointset: ET.Element, name: str, parent_path: str, child_path: str,
 
 
 def build_osim(height: float, mass: float, load: float = 0.0,
-               name: str = "liftsim_human5") -> str:
+               name: str = "liftsim_human5",
+               grip_along_hand: float = GRIP_ALONG_HAND) -> str:
     """The OpenSim model (.osim XML text) of a subject holding a box.
 
     Args:
@@ -159,6 +161,8 @@ def build_osim(height: float, mass: float, load: float = 0.0,
         mass: body mass [kg]
         load: box mass, a point mass welded at the grip; 0 for none [kg]
         name: the model's name
+        grip_along_hand: the grip beyond the wrist [hand lengths]
+            (``Task.grip_along_hand``)
 
     Returns:
         The model file's text (OpenSim 4.x format).
@@ -169,7 +173,7 @@ def build_osim(height: float, mass: float, load: float = 0.0,
     import yourdfpy
 
     load = check_range("task.load", load, 0.0, 60.0, "kg")
-    urdf = yourdfpy.URDF.load(io.StringIO(render_urdf(height, mass, "simple")),
+    urdf = yourdfpy.URDF.load(io.StringIO(render_urdf(height, mass, "simple", grip_along_hand)),
                               build_scene_graph=False, load_meshes=False)
     robot = urdf.robot
     links = {link.name: link for link in robot.links}
@@ -240,10 +244,11 @@ def build_osim(height: float, mass: float, load: float = 0.0,
 
 
 def write_osim(path: str | Path, height: float, mass: float, load: float = 0.0,
-               name: str = "liftsim_human5") -> Path:
+               name: str = "liftsim_human5",
+               grip_along_hand: float = GRIP_ALONG_HAND) -> Path:
     """Write :func:`build_osim`'s model to ``path``; returns the path."""
     path = Path(path)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(build_osim(height, mass, load, name))
+    tmp.write_text(build_osim(height, mass, load, name, grip_along_hand))
     tmp.replace(path)
     return path

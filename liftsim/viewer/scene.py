@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from liftsim.body.model import load_model
+from liftsim.body.model import model_for
 from liftsim.body.outline import (
     CAPSULE_ENDS,
     CAPSULE_RADIUS,
@@ -170,7 +170,7 @@ def _draw_body(vis: Any, sol: Solution, k: int, opacity: float) -> Any:
     """Body meshes and box of one lift; returns the subject's HumanModel."""
     import meshcat.geometry as g
 
-    human = load_model(sol.subject.height, sol.subject.mass)
+    human = model_for(sol.subject, sol.task)
     rgb = BODY_COLORS[k % len(BODY_COLORS)]
     for obj in human.visual_model().geometryObjects:
         geometry, extra = _geometry(obj)
@@ -210,7 +210,7 @@ def _animate(vis: Any, sols: list[Solution], fps: float, loop: bool) -> None:
 
     anim = ma.Animation(default_framerate=fps)
     for k, sol in enumerate(sols):
-        human = load_model(sol.subject.height, sol.subject.mass)
+        human = model_for(sol.subject, sol.task)
         data = human.model.createData()
         t = frame_times(float(sol.time[-1]), fps)
         s = sol.sample(t)

@@ -234,3 +234,22 @@ def test_bad_files_name_the_field(tmp_path):
     with pytest.raises(InputError) as err:
         read_xlsx(tmp_path / "broken.xlsx")
     assert err.value.field == "xlsx.path"
+
+
+def test_the_measured_grip_is_the_box_centre_beyond_the_wrist(lifts):
+    from dataclasses import replace
+
+    from liftsim.analysis.measured import MARKERS
+
+    lift = lifts["S3/SquatLifting1/set1/rep2"]
+    points = lift.measured.joint_positions
+    elbow, wrist = points[:, MARKERS.index("elbow")], points[:, MARKERS.index("wrist")]
+    forearm = (wrist - elbow) / np.linalg.norm(wrist - elbow, axis=1, keepdims=True)
+    hand = 0.108 * lift.height
+    # a box hung 1.2 hand lengths beyond the wrist, 2 cm off the forearm's line
+    normal = np.stack([-forearm[:, 1], forearm[:, 0]], axis=1)
+    held = replace(lift, box_center=wrist + 1.2 * hand * forearm + 0.02 * normal)
+    assert held.measured_grip_along_hand == pytest.approx(1.2, abs=1e-9)
+    # the task carries the model's grip, the paper's unless it is set
+    assert held.task().grip_along_hand == 0.5
+    assert replace(held, grip_along_hand=1.2).task().grip_along_hand == 1.2

@@ -435,3 +435,23 @@ def test_parametric_twin_equals_each_subjects_own_functions():
                 np.testing.assert_allclose(x, y, rtol=1e-13, atol=1e-13)
         np.testing.assert_allclose([float(x) for x in twin.feet.call([body])],
                                    [float(x) for x in dyn.feet.call([])])
+
+
+def test_a_farther_grip_adds_the_load_times_its_lever_at_every_joint():
+    from liftsim.body.model import POINT_INDEX, load_model
+
+    near, far = (dynamics_for(load_model(1.75, 70.0, grip_along_hand=g)) for g in (0.5, 1.0))
+    rng = np.random.default_rng(11)
+    zero, m_load = np.zeros(5), 12.0
+    for _ in range(5):
+        q = rng.uniform([-0.3, 0.1, 0.2, -0.5, 0.1], [0.2, 1.5, 1.5, 1.5, 1.8])
+        # at rest only gravity acts: the load's moment about every joint grows by
+        # m g times the grip's horizontal shift, the bodies' moments are the same
+        shift = (np.array(far.points(q, zero, zero)[0])[0, POINT_INDEX["grip"]]
+                 - np.array(near.points(q, zero, zero)[0])[0, POINT_INDEX["grip"]])
+        change = (np.array(far.rnea(q, zero, zero, m_load, np.zeros(3))).ravel()
+                  - np.array(near.rnea(q, zero, zero, m_load, np.zeros(3))).ravel())
+        np.testing.assert_allclose(np.abs(change), m_load * G * abs(shift), atol=1e-9)
+        no_load = (np.array(far.rnea(q, zero, zero, 0.0, np.zeros(3)))
+                   - np.array(near.rnea(q, zero, zero, 0.0, np.zeros(3))))
+        np.testing.assert_allclose(no_load, 0.0, atol=1e-12)

@@ -187,3 +187,41 @@ def test_check_vector_accepts_good_vectors():
     np.testing.assert_array_equal(check_vector("q", [1, 2, 3, 4, 5], 5), [1.0, 2, 3, 4, 5])
     np.testing.assert_array_equal(check_vector("q", np.ones((5, 1)), 5), np.ones(5))
     assert check_vector("q", (0,) * 5, 5).dtype == float
+
+
+
+def _arm_points(human, q: np.ndarray) -> dict[str, np.ndarray]:
+    data = human.model.createData()
+    pin.framesForwardKinematics(human.model, data, q)
+    points = {name: data.oMf[human.frame_id(name)].translation[[0, 2]].copy()
+              for name in ("grip", "wrist")}
+    points["elbow"] = data.oMi[human.model.getJointId("elbow")].translation[[0, 2]].copy()
+    return points
+
+
+@pytest.mark.parametrize("along", [0.0, 0.5, 1.0, 2.0])
+def test_the_grip_lies_its_hand_lengths_beyond_the_wrist(along):
+    height = 1.75
+    human = lm.load_model(height, 70.0, grip_along_hand=along)
+    assert human.grip_along_hand == along
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        p = _arm_points(human, rng.uniform(-0.5, 1.5, 5))
+        forearm = (p["wrist"] - p["elbow"]) / np.linalg.norm(p["wrist"] - p["elbow"])
+        # on the forearm's line, beyond the wrist by the hand lengths asked for
+        np.testing.assert_allclose(p["grip"] - p["wrist"], along * 0.108 * height * forearm,
+                                   atol=1e-9)
+    default = lm.load_model(height, 70.0)
+    assert default.grip_along_hand == 0.5  # the paper's: the middle of the hand
+    assert lm.load_model(height, 70.0, grip_along_hand=0.5) is default
+
+
+def test_a_grip_outside_its_range_names_the_field():
+    with pytest.raises(InputError, match="task.grip_along_hand"):
+        lm.load_model(1.75, 70.0, grip_along_hand=2.5)
+    from liftsim.task import Posture, Task
+
+    with pytest.raises(InputError, match="task.grip_along_hand"):
+        Task(load=5.0, box_width=0.3, box_height=0.2, duration=2.0,
+             start=Posture(box_center=(0.5, 0.2)), end=Posture(box_center=(0.5, 1.0)),
+             grip_along_hand=-0.1)

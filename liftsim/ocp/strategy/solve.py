@@ -44,7 +44,7 @@ import numpy as np
 
 from liftsim._validation import check_instance
 from liftsim.body.dynamics import Dynamics, dynamics_for
-from liftsim.body.model import POINT_INDEX, load_model
+from liftsim.body.model import POINT_INDEX, model_for
 from liftsim.body.posture import end_postures
 from liftsim.errors import InputError
 from liftsim.ocp.formulation import schedule as sched
@@ -391,7 +391,7 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
             raise InputError(name, flag, "True or False")
     options = options or Options()
     t_build = _time.perf_counter()
-    human = load_model(subject.height, subject.mass)
+    human = model_for(subject, task)
     dynamics = dynamics_for(human)
     q0, q1 = end_postures(subject, task, dynamics, options.contact_tolerance)
     if options.constraints.strength:
