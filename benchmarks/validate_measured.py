@@ -629,10 +629,11 @@ def main(argv: list[str] | None = None) -> int:
                         help="assumed sex for --strength population (the data give none)")
     parser.add_argument("--percentile", type=float, default=50.0,
                         help="strength percentile for --strength population")
-    parser.add_argument("--grip", choices=("paper", "measured"), default="paper",
-                        help="where the model holds the box centre: the paper's middle of "
-                             "the hand, or each lift's measured place beyond the wrist "
-                             "(Task.grip_along_hand)")
+    parser.add_argument("--grip", choices=("paper", "measured"), default="measured",
+                        help="where the model holds the box centre: each lift's measured "
+                             "place beyond the wrist (Task.grip_along_hand, brought nearer "
+                             "the hand where the model's body puts the box into the floor "
+                             "or table), or the paper's middle of the hand")
     parser.add_argument("--cutoff-hz", type=float, default=CUTOFF_HZ,
                         help="low-pass cut-off of the inverse dynamics [Hz]")
     parser.add_argument("--json", type=Path, default=None, help="write every row here")
