@@ -415,7 +415,7 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
     check_body_clearance(options, task, dynamics, values, q0, q1)
     way_out = check_exit(subject, task, options, dynamics, q0, values["head_axis"])
     params = parameter_vector(values)
-    run = StageRunner(subject, task, options, q0, q1, params, progress)
+    run = StageRunner(subject, task, options, q0, q1, params, progress, started=t_build)
     via = None
     if way_out is not None:
         via = _Motion(*through(q0, way_out[0], q1, task.duration, options.intervals))

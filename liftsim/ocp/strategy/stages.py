@@ -107,15 +107,18 @@ class StageRunner:
     """Runs the stages of one solve: bounds, solver choice, fallback, statistics, progress."""
 
     def __init__(self, subject: Subject, task: Task, options: Options, q0: np.ndarray,
-                 q1: np.ndarray, params: np.ndarray, progress: Progress | None) -> None:
+                 q1: np.ndarray, params: np.ndarray, progress: Progress | None,
+                 started: float | None = None) -> None:
+        """``started``: the ``time.perf_counter()`` at which the solve began, from which
+        ``options.time_limit`` counts (default now)."""
         self.subject, self.task, self.options = subject, task, options
         self.q0, self.q1, self.params, self.progress = q0, q1, params, progress
         self.stats: list[StageStats] = []
         #: seconds spent building problems and solvers, and what the next stage owes
         self.build_time = 0.0
         self._unclaimed_build = 0.0
-        self.deadline = (None if options.time_limit is None
-                         else _time.perf_counter() + options.time_limit)
+        started = _time.perf_counter() if started is None else started
+        self.deadline = None if options.time_limit is None else started + options.time_limit
         #: measured seconds per fatrop iteration, by number of intervals
         self._per_iteration: dict[int, float] = {}
         lo, hi = subject.rom_rad()
