@@ -110,7 +110,8 @@ class StageRunner:
                  q1: np.ndarray, params: np.ndarray, progress: Progress | None,
                  started: float | None = None) -> None:
         """``started``: the ``time.perf_counter()`` at which the solve began, from which
-        ``options.time_limit`` counts (default now)."""
+        ``options.time_limit`` counts (default now).
+        """
         self.subject, self.task, self.options = subject, task, options
         self.q0, self.q1, self.params, self.progress = q0, q1, params, progress
         self.stats: list[StageStats] = []
