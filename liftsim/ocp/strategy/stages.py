@@ -109,6 +109,11 @@ class StageRunner:
     def __init__(self, subject: Subject, task: Task, options: Options, q0: np.ndarray,
                  q1: np.ndarray, params: np.ndarray, progress: Progress | None,
                  started: float | None = None) -> None:
+        """Set up the stages of one solve.
+
+        Args:
+            started: the ``time.perf_counter()`` at which the solve began, from
+                which ``options.time_limit`` counts (default now)
         """``started``: the ``time.perf_counter()`` at which the solve began, from which
         ``options.time_limit`` counts (default now).
         """
