@@ -114,8 +114,6 @@ class StageRunner:
         Args:
             started: the ``time.perf_counter()`` at which the solve began, from
                 which ``options.time_limit`` counts (default now)
-        """``started``: the ``time.perf_counter()`` at which the solve began, from which
-        ``options.time_limit`` counts (default now).
         """
         self.subject, self.task, self.options = subject, task, options
         self.q0, self.q1, self.params, self.progress = q0, q1, params, progress
