@@ -112,6 +112,13 @@ class StageRunner:
         """Set up the stages of one solve.
 
         Args:
+            subject: who lifts
+            task: the lift
+            options: the solve's settings
+            q0: joint angles of the start posture [rad]
+            q1: joint angles of the end posture [rad]
+            params: the NLP's parameter vector
+            progress: called with one line per stage and iteration, or None
             started: the ``time.perf_counter()`` at which the solve began, from
                 which ``options.time_limit`` counts (default now)
         """
