@@ -252,9 +252,10 @@ def test_cli_view_writes_html(paper_solution, tmp_path):
 
 
 def test_simple_shapes_stand_in_for_meshes(paper_solution, monkeypatch):
+    from liftsim.body.model import model_for
     from liftsim.viewer import scene as viewer_scene
 
-    monkeypatch.setattr(viewer_scene, "load_model", lambda h, m: load_model(h, m, "simple"))
+    monkeypatch.setattr(viewer_scene, "model_for", lambda s, t: model_for(s, t, "simple"))
     objects = _objects(_recorded(paper_solution))
     kinds = {v["object"]["geometries"][0]["type"] for p, v in objects.items() if "/body/" in p}
     assert kinds == {"BoxGeometry", "CylinderGeometry", "SphereGeometry"}
