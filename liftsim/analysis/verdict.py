@@ -39,7 +39,7 @@ from typing import Any
 from liftsim.analysis.balance import support
 from liftsim.analysis.lowback import ACTION_LIMIT, MAX_PERMISSIBLE_LIMIT, SHEAR_LIMIT
 from liftsim.body.dynamics import dynamics_for
-from liftsim.body.model import JOINT_NAMES, load_model
+from liftsim.body.model import JOINT_NAMES, model_for
 from liftsim.errors import LiftsimError
 
 #: The three answers for a converged lift, mildest first; ``NOT_VALID`` for a failed solve.
@@ -333,7 +333,7 @@ def verdict(solution: Any) -> Verdict:
         lifting_index = float(solution.niosh().lifting_index)
     except LiftsimError:  # e.g. a failed solve with the box below the floor
         lifting_index = math.nan
-    heel, toe = support(dynamics_for(load_model(solution.subject.height, solution.subject.mass)))
+    heel, toe = support(dynamics_for(model_for(solution.subject, solution.task)))
     low, high = peaks.cop_range
     outside = (math.inf if peaks.cop_unloaded else max(0.0, high - toe, heel - low))
     measures = lift_measures(

@@ -16,7 +16,7 @@ from liftsim.analysis.ergonomics import niosh_record
 from liftsim.analysis.lowback import ACTION_LIMIT, MAX_PERMISSIBLE_LIMIT, SHEAR_LIMIT
 from liftsim.analysis.sensitivity import ActiveGroup, Saving, active_groups, objective_of, savings
 from liftsim.body.dynamics import dynamics_for
-from liftsim.body.model import JOINT_NAMES, load_model
+from liftsim.body.model import JOINT_NAMES, model_for
 from liftsim.errors import LiftsimError
 from liftsim.solution import Solution
 
@@ -113,7 +113,7 @@ def low_back_checks(solution: Solution) -> list[LimitCheck]:
 
 def feet(solution: Solution) -> tuple[float, float]:
     """Heel and toe x of the subject's feet [m]."""
-    return support(dynamics_for(load_model(solution.subject.height, solution.subject.mass)))
+    return support(dynamics_for(model_for(solution.subject, solution.task)))
 
 
 def balance_summary(solution: Solution) -> dict[str, float]:
