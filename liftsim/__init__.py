@@ -14,7 +14,14 @@ only when used.
 
 from liftsim._version import __version__ as __version__
 from liftsim.analysis.verdict import Measure, Verdict, verdict
-from liftsim.body.model import JOINT_NAMES, POINT_NAMES, HumanModel, load_model, render_urdf
+from liftsim.body.model import (
+    JOINT_NAMES,
+    POINT_NAMES,
+    HumanModel,
+    load_model,
+    model_for,
+    render_urdf,
+)
 from liftsim.errors import InfeasibleError, InputError, LiftsimError, ModelError, SolverError
 from liftsim.ocp.strategy.solve import solve
 from liftsim.options import Constraints, Options
@@ -46,6 +53,7 @@ __all__ = [
     "Verdict",
     "load_model",
     "load_scenario",
+    "model_for",
     "packaged_scenarios",
     "render_urdf",
     "solve",
