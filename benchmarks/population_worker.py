@@ -133,10 +133,10 @@ def layout_violation(solution, per_interval: int = DENSE_PER_INTERVAL) -> tuple[
     box = np.asarray(dense["box_center"], dtype=float)
     bx, bz = box[:, 0], box[:, 1]
     hw, hh, tol = task.box_width / 2, task.box_height / 2, task.tolerance
-    worst = {"box_floor": float(np.max(np.maximum(0.0, -(bz - hh))))}
+    worst = {"box_floor": float(np.max(np.maximum(0.0, task.floor_z - (bz - hh))))}
     table = task.table
     if table is not None:
-        alts = [table.front_edge_x - tol - (bx + hw), bz - hh - table.top_height]
+        alts = [table.front_edge_x - task.table_tolerance - (bx + hw), bz - hh - table.top_height]
         if table.open_below:
             alts.append(table.top_height - table.thickness - (bz + hh))
         worst["box_table"] = float(np.max(np.maximum(0.0, -np.max(alts, axis=0))))

@@ -40,6 +40,15 @@ The adaptations, each printed with the lift it concerns:
 * Body rules at an end posture: where liftsim refuses an end posture because
   the box lies inside another body shape (thigh, trunk, head), that rule is
   turned off for the lift, reported in the last column.
+* Edge clearance (``--edge-clearance``, default :data:`EDGE_CLEARANCE`): the
+  room the box keeps before the table's edge until it is above the top
+  (``Task.edge_clearance``) is the median of what the lifts of S1 and S3-S7
+  show (3.7-14.4 cm, median 9.4), in place of the paper's 2 cm tolerance;
+  ``measured`` gives each lift its own, ``paper`` the tolerance.
+  A lift whose end posture has the box's rear behind the model's knee (the
+  ``c`` lifts: every one of S1 and S3, two of S4) keeps the tolerance: its
+  box must come forward past the knee as it rises, and with 9 cm before the
+  edge 13 of the 15 lifts of S1 and S3 stopped at their iteration limit.
 * Table: the measured one (``--table measured``, the default), so the model's
   box ends 2-9 cm above its top. ``--table placed`` moves the table with the
   model's box (top to the box bottom in the end posture, front edge by the
@@ -91,6 +100,10 @@ from liftsim.task import Posture, Table, Task
 SUBJECTS = (1, 3, 4, 5, 6, 7)  # never 2: held out
 SHORT = ("shank", "thigh", "trunk", "uparm", "forarm")
 GRIP, KNEE = POINT_NAMES.index("grip"), POINT_NAMES.index("knee")
+#: Room the box keeps before the table's edge until it is above the top [m]: the
+#: median of :attr:`BoxLift.measured_edge_clearance` over the 36 squat lifts of S1
+#: and S3-S7 (3.7-14.4 cm), in place of the paper's 2 cm tolerance.
+EDGE_CLEARANCE = 0.094
 
 
 def widened_subject(lift: BoxLift, margin_deg: float, extra_rad: np.ndarray | None = None,
@@ -235,6 +248,18 @@ def adapt_task(lift: BoxLift, task: Task, margin: float) -> tuple[Task, list[str
     return replace(task, **changes), notes
 
 
+def _clearance(text: str) -> str:
+    if text in ("measured", "paper"):
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: a length [m], 'measured' or 'paper'") from None
+    if not 0.0 <= value <= 0.5:
+        raise argparse.ArgumentTypeError(f"{text}: accepted [0, 0.5] m")
+    return text
+
+
 def fitted_grip(lift: BoxLift, table_mode: str, margin: float, rom_margin: float,
                 strength: dict | None, contact_tolerance: float, step: float = 0.01
                 ) -> tuple[BoxLift, Task, list[str]]:
@@ -333,6 +358,7 @@ def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float
                                         options.contact_tolerance)
         row["adapted"] += notes
         row["grip_along_hand"] = lift.grip_along_hand
+        row["edge_clearance"] = lift.edge_clearance
         q = end_joint_angles(task)
         subject = widened_subject(lift, rom_margin, q, strength)
         row["strength"] = subject.strength_label()
@@ -346,6 +372,13 @@ def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float
             # Not a relaxation: the full problem still enforces the paper's rule.
             row["adapted"].append("no continuation")
             options = replace(options, continuation=False)
+        if task.edge_clearance is not None and min(clearance) < 0:
+            # The model's box starts (or ends) with its rear behind the model's knee,
+            # 10-13 cm nearer the body than the measured box (S1, S3): it must come
+            # forward past the knee as it rises, which leaves no room before the edge.
+            row["adapted"].append("edge clearance: the tolerance (box behind the knee)")
+            task = replace(task, edge_clearance=None)
+            row["edge_clearance"] = None
         row["table"] = None if task.table is None else {
             "front_edge_x": task.table.front_edge_x, "top_height": task.table.top_height}
         row["start_deg"] = list(task.start.segment_angles_deg)
@@ -634,6 +667,12 @@ def main(argv: list[str] | None = None) -> int:
                              "place beyond the wrist (Task.grip_along_hand, brought nearer "
                              "the hand where the model's body puts the box into the floor "
                              "or table), or the paper's middle of the hand")
+    parser.add_argument("--edge-clearance", type=_clearance, default=str(EDGE_CLEARANCE),
+                        metavar="M|measured|paper",
+                        help="room kept before the table edge until the box is above the top "
+                             f"(Task.edge_clearance) [m]: default {EDGE_CLEARANCE}, the median "
+                             "of S1 and S3-S7; 'measured': each lift's own; 'paper': the "
+                             "tolerance (0.02 m)")
     parser.add_argument("--cutoff-hz", type=float, default=CUTOFF_HZ,
                         help="low-pass cut-off of the inverse dynamics [Hz]")
     parser.add_argument("--json", type=Path, default=None, help="write every row here")
@@ -659,6 +698,15 @@ def main(argv: list[str] | None = None) -> int:
         grips = [lift.grip_along_hand for lift in lifts]
         print(f"grip: measured, {min(grips):.2f}-{max(grips):.2f} hand lengths beyond the "
               f"wrist (median {float(np.median(grips)):.2f})")
+    if args.edge_clearance != "paper":
+        clearances = [lift.measured_edge_clearance for lift in lifts]
+        lifts = [replace(lift, edge_clearance=(round(max(c, 0.0), 3)
+                                               if args.edge_clearance == "measured"
+                                               else float(args.edge_clearance)))
+                 for lift, c in zip(lifts, clearances)]
+        print(f"edge clearance: {args.edge_clearance} m; these lifts' box fronts were "
+              f"{min(clearances):.3f}-{max(clearances):.3f} m before the table edge when the "
+              f"box rose above the top (median {float(np.median(clearances)):.3f})")
     weights = {k: v for k, v in (("jerk_weight", args.jerk_weight),
                                  ("jerk_change_weight", args.jerk_change_weight),
                                  ("criterion", args.criterion)) if v is not None}

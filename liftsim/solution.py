@@ -53,7 +53,7 @@ UNITS: dict[str, str] = {
     "percent_capable.need_c1": "- (peak torque per side / (m g h))",
     "subject.height": "m", "subject.mass": "kg", "task.load": "kg", "task.duration": "s",
     "task.box_width": "m", "task.box_height": "m", "task.tolerance": "m",
-    "created_at": "ISO 8601, UTC",
+    "task.edge_clearance": "m", "task.platform_height": "m", "created_at": "ISO 8601, UTC",
 }
 
 

@@ -149,7 +149,9 @@ class Task:
         start: posture at t = 0
         end: posture at t = T
         table: the destination table, or None for a lift with no table
-        tolerance: collision tolerance delta [m]
+        tolerance: collision tolerance delta [m], the paper's: how far the box
+            stays in front of the knee while level with it, and in front of the
+            table's edge until it is above the top (unless ``edge_clearance`` is set)
         niosh: the work conditions the NIOSH lifting equation needs (frequency,
             duration, coupling, asymmetry, control at the destination)
         grip_along_hand: where the box centre (and the load) lies beyond the
@@ -158,6 +160,15 @@ class Task:
             its sides hangs further out: the measured floor-to-table lifts of
             the Beca-Filip/box-lifting data put its centre 0.75-1.1 hand lengths
             beyond the wrist marker (``docs/validation.md``).
+        edge_clearance: how far in front of the table's front edge the box
+            stays until its bottom is above the top [m], in [0, 0.5]; None: the
+            ``tolerance``, as in the paper. People keep more room there than at
+            the knees: in the measured floor-to-table lifts the box front is
+            4-14 cm (median 9) before the edge when the box clears the top
+            (``docs/validation.md``).
+        platform_height: how far the feet stand above the floor the box may
+            rest on [m], in [0, 0.5]: a person on a platform or a step can reach
+            a box below their soles. 0: both on one floor.
     """
 
     load: float
@@ -170,6 +181,8 @@ class Task:
     tolerance: float = 0.02
     niosh: NioshConditions = field(default_factory=NioshConditions)
     grip_along_hand: float = GRIP_ALONG_HAND
+    edge_clearance: float | None = None
+    platform_height: float = 0.0
 
     def __post_init__(self) -> None:
         check_range("task.grip_along_hand", self.grip_along_hand, 0.0, 2.0, "hand lengths")
@@ -178,6 +191,9 @@ class Task:
         check_range("task.box_height", self.box_height, 0.0, 1.5, "m", low_open=True)
         check_range("task.duration", self.duration, 0.0, 20.0, "s", low_open=True)
         check_range("task.tolerance", self.tolerance, 0.0, 0.5, "m")
+        if self.edge_clearance is not None:
+            check_range("task.edge_clearance", self.edge_clearance, 0.0, 0.5, "m")
+        check_range("task.platform_height", self.platform_height, 0.0, 0.5, "m")
         for name in ("start", "end"):
             if not isinstance(getattr(self, name), Posture):
                 raise InputError(f"task.{name}", getattr(self, name), "a Posture")
@@ -185,6 +201,16 @@ class Task:
             raise InputError("task.table", self.table, "a Table or None")
         if not isinstance(self.niosh, NioshConditions):
             raise InputError("task.niosh", self.niosh, "a NioshConditions")
+
+    @property
+    def floor_z(self) -> float:
+        """Height of the floor the box may rest on, in the frame of the feet [m]."""
+        return -self.platform_height
+
+    @property
+    def table_tolerance(self) -> float:
+        """How far the box stays in front of the table's edge until it is above the top [m]."""
+        return self.tolerance if self.edge_clearance is None else self.edge_clearance
 
     def box_corners(self, center: np.ndarray) -> np.ndarray:
         """Corners of the level box around ``center`` (x, z), shape (4, 2) [m]."""

@@ -109,6 +109,9 @@ class BoxLift:
         grip_along_hand: where the model holds the box centre beyond the wrist
             [hand lengths] (``Task.grip_along_hand``); the paper's 0.5 unless set,
             for example to :attr:`measured_grip_along_hand`
+        edge_clearance: ``Task.edge_clearance`` of the task [m]; None: the
+            tolerance, as in the paper (for example
+            :attr:`measured_edge_clearance`, or a median of it)
     """
 
     measured: MeasuredLift
@@ -131,6 +134,7 @@ class BoxLift:
     box_height: float = BOX_HEIGHT
     load: float = BOX_MASS
     grip_along_hand: float = GRIP_ALONG_HAND
+    edge_clearance: float | None = None
 
     @property
     def name(self) -> str:
@@ -166,21 +170,42 @@ class BoxLift:
         reach = np.sum((self.box_center - wrist) * along, axis=1)
         return float(np.mean(reach) / (LENGTH["hand"] * self.height))
 
+    @property
+    def measured_edge_clearance(self) -> float:
+        """How far before the table's edge the box front was when it rose above the top [m].
+
+        At the first sample where the box bottom reaches the table top's
+        height, the front edge's distance to the table's front edge (positive
+        in front of it). In the squat lifts of S1 and S3-S7 it is 4-14 cm,
+        median 9 (the paper's tolerance, which the model keeps, is 2 cm).
+        """
+        bottom = self.box_center[:, 1] - self.box_height / 2
+        above = np.flatnonzero(bottom >= self.table.top_height)
+        if above.size == 0:
+            raise InputError("box_center", float(bottom.max()),
+                             f"a box that rises above the table top at {self.table.top_height:.3f} m")
+        front = self.box_center[above[0], 0] + self.box_width / 2
+        return float(self.table.front_edge_x - front)
+
     def subject(self, **kwargs: object) -> Subject:
         """The liftsim subject of this height and mass (other fields from ``kwargs``)."""
         return Subject(height=self.height, mass=self.mass, **kwargs)
 
     def task(self, table: Table | None = None, tolerance: float = 0.02) -> Task:
-        """The task this lift performs: its end postures, duration, box and table.
+        """The task this lift performs: its end postures, duration, box and table, and
+        the floor the box starts on (``Task.platform_height``: how far below the soles).
 
         Args:
             table: another table (say, one moved to where the model's end
                 posture puts the box); default the measured one
             tolerance: collision tolerance [m]
         """
+        # The feet stand on the force plate; where the box starts below its surface
+        # (S1: 8 cm, a plate laid on the floor), the model's floor is there too.
         return task_from_measured(self.measured, self.load, self.box_width, self.box_height,
                                   self.table if table is None else table, tolerance,
-                                  self.grip_along_hand)
+                                  self.grip_along_hand, self.edge_clearance,
+                                  round(max(0.0, -self.floor_rest_z), 4))
 
 
 def _marker(trial: MarkerTrial, landmark: str) -> np.ndarray:

@@ -309,7 +309,9 @@ def compare(solution: Any, measured: MeasuredLift, samples: int | None = None) -
 def task_from_measured(measured: MeasuredLift, load: float, box_width: float,
                        box_height: float, table: Table | None = None,
                        tolerance: float = 0.02,
-                       grip_along_hand: float = GRIP_ALONG_HAND) -> Task:
+                       grip_along_hand: float = GRIP_ALONG_HAND,
+                       edge_clearance: float | None = None,
+                       platform_height: float = 0.0) -> Task:
     """The task a measured lift performs: its first and last postures and its duration.
 
     The OCP starts and ends at rest, so a measured lift that is still moving at
@@ -323,6 +325,8 @@ def task_from_measured(measured: MeasuredLift, load: float, box_width: float,
         table: the destination table, or None
         tolerance: collision tolerance [m]
         grip_along_hand: where the box centre lies beyond the wrist [hand lengths]
+        edge_clearance: room kept before the table's edge [m] (``Task.edge_clearance``)
+        platform_height: how far the feet stand above the box's floor [m]
 
     Returns:
         A :class:`~liftsim.task.Task` with segment-angle postures.
@@ -330,7 +334,8 @@ def task_from_measured(measured: MeasuredLift, load: float, box_width: float,
     start, end = measured.segment_angles_deg[0], measured.segment_angles_deg[-1]
     return Task(load=load, box_width=box_width, box_height=box_height,
                 duration=measured.duration, table=table, tolerance=tolerance,
-                grip_along_hand=grip_along_hand,
+                grip_along_hand=grip_along_hand, edge_clearance=edge_clearance,
+                platform_height=platform_height,
                 start=Posture(segment_angles_deg=tuple(float(a) for a in start)),
                 end=Posture(segment_angles_deg=tuple(float(a) for a in end)))
 

@@ -254,10 +254,11 @@ def end_postures(subject: Subject, task: Task, dynamics: Dynamics,
     for name, q in (("start", q0), ("end", q1)):
         grip = np.array(dynamics.points(q, zero, zero)[0])[[0, 2], POINT_INDEX["grip"]]
         bottom, top = grip[1] - task.box_height / 2, grip[1] + task.box_height / 2
-        if bottom < -contact_tolerance:
+        if bottom < task.floor_z - contact_tolerance:
             raise InputError(f"task.{name}", tuple(np.round(grip, 4)),
-                             "a posture that keeps the box above the floor (within the "
-                             f"contact tolerance, {1000 * contact_tolerance:g} mm)",
+                             f"a posture that keeps the box above the floor at "
+                             f"{task.floor_z:g} m (within the contact tolerance, "
+                             f"{1000 * contact_tolerance:g} mm)",
                              hint=f"the box bottom is at {bottom:.4f} m")
         table = task.table
         if table is None:

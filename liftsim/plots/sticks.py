@@ -49,7 +49,10 @@ def draw_layout(ax: Any, sol: Solution, tolerance_band: bool = False) -> None:
     """Floor and table (top slab and legs, or a block when closed below) on an x-z axis."""
     from matplotlib.patches import Rectangle
 
-    ax.axhline(0.0, color="0.3", lw=1.2)
+    ax.axhline(sol.task.floor_z, color="0.3", lw=1.2)
+    if sol.task.platform_height > 0:  # the feet stand on it, the box starts below
+        ax.add_patch(Rectangle((-0.15, sol.task.floor_z), 0.4, sol.task.platform_height,
+                               fc="0.85", ec="0.4", lw=0.8))
     table = sol.task.table
     if table is None:
         return
@@ -62,7 +65,7 @@ def draw_layout(ax: Any, sol: Solution, tolerance_band: bool = False) -> None:
     else:
         ax.add_patch(Rectangle((front, 0.0), TABLE_DEPTH, top, fc="0.7", ec="0.2", lw=0.8))
     if tolerance_band:
-        delta = sol.task.tolerance
+        delta = sol.task.table_tolerance
         bottom = top - (table.thickness if table.open_below else top)
         ax.add_patch(Rectangle((front - delta, bottom - delta), TABLE_DEPTH + delta,
                                top - bottom + 2 * delta, fc="tab:red", alpha=0.15, ec="none",

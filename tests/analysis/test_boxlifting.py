@@ -253,3 +253,30 @@ def test_the_measured_grip_is_the_box_centre_beyond_the_wrist(lifts):
     # the task carries the model's grip, the paper's unless it is set
     assert held.task().grip_along_hand == 0.5
     assert replace(held, grip_along_hand=1.2).task().grip_along_hand == 1.2
+
+
+def test_the_measured_edge_clearance_is_the_room_before_the_edge_as_the_box_clears_the_top(lifts):
+    from dataclasses import replace
+
+    lift = lifts["S3/SquatLifting1/set1/rep2"]
+    table, hw, hh = lift.table, lift.box_width / 2, lift.box_height / 2
+    # a synthetic path: the box rises straight up 7 cm before the edge, then moves over the top
+    n = 40
+    z = np.concatenate([np.linspace(hh, table.top_height + hh + 0.05, n // 2),
+                        np.full(n // 2, table.top_height + hh + 0.05)])
+    x = np.concatenate([np.full(n // 2, table.front_edge_x - 0.07 - hw),
+                        np.linspace(table.front_edge_x - 0.07 - hw, table.front_edge_x + hw, n // 2)])
+    path = replace(lift, box_center=np.stack([x, z], axis=1))
+    assert path.measured_edge_clearance == pytest.approx(0.07, abs=1e-9)
+    # the task keeps the paper's tolerance unless the clearance is set
+    assert path.task().edge_clearance is None
+    assert path.task().table_tolerance == path.task().tolerance
+    assert replace(path, edge_clearance=0.07).task().table_tolerance == 0.07
+    # the model's floor is where the box rests at lift-off, below the soles or at them
+    assert replace(path, floor_rest_z=-0.08).task().platform_height == pytest.approx(0.08)
+    assert replace(path, floor_rest_z=0.004).task().platform_height == 0.0
+    # a box that never clears the top has no such room
+    low = replace(lift, box_center=np.stack([x, np.full(n, hh)], axis=1))
+    with pytest.raises(InputError) as err:
+        low.measured_edge_clearance
+    assert err.value.field == "box_center"

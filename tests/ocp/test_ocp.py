@@ -18,6 +18,7 @@ from liftsim.body.dynamics import dynamics_for
 from liftsim.body.model import load_model
 from liftsim.body.posture import end_postures
 from liftsim.ocp.formulation.motion import advance
+from liftsim import InputError, Posture, Table, solve
 from liftsim.scenario import load_scenario
 
 TOL = 1e-6  # constraint tolerance at the enforced instants
@@ -53,13 +54,13 @@ def slab_penetration(task, center: np.ndarray) -> np.ndarray:
 def table_rule(task, center: np.ndarray, contact_tolerance: float) -> np.ndarray:
     """The paper's box-table rule with clearance delta, >= 0 where it holds [m].
 
-    Either the box front plus delta is behind the table edge, or the box is on or
+    Either the box front plus delta (``Task.table_tolerance``) is behind the table edge, or the box is on or
     above the top (within the contact tolerance), or (open below) under the slab.
     """
     table = task.table
     hw, hh = task.box_width / 2, task.box_height / 2
     alternatives = [
-        table.front_edge_x - task.tolerance - (center[:, 0] + hw),
+        table.front_edge_x - task.table_tolerance - (center[:, 0] + hw),
         center[:, 1] - hh - (table.top_height - contact_tolerance),
     ]
     if table.open_below:
@@ -204,7 +205,7 @@ def test_box_is_raised_above_the_top_before_the_edge_and_lowered_onto_it(
     assert last_below < len(bottom) - 1
     # ... it is still in front of the edge, with the clearance delta (it overlaps the
     # slab's height band there): it is raised above the top before passing the edge;
-    assert front[last_below] <= table.front_edge_x - sol.task.tolerance + BETWEEN_TOL
+    assert front[last_below] <= table.front_edge_x - sol.task.table_tolerance + BETWEEN_TOL
     # then it passes the edge, above the top from then on (no later dip below it),
     assert front[-1] > table.front_edge_x
     passes = last_below + 1 + int(np.argmax(front[last_below + 1:] > table.front_edge_x))
@@ -439,3 +440,47 @@ def test_a_neighbours_start_alone_when_the_atlas_is_not_compared(paper_solution)
     assert len(both.stages) > len(alone.stages)
     crit = [s.extra["criterion"]["objective"] for s in (alone, both)]
     assert crit[1] <= crit[0] * (1 + 1e-9)
+
+
+# -- a clearance before the table's edge ----------------------------------------------------------
+@pytest.fixture(scope="module")
+def edge_lifts():
+    """A box lifted from the floor in front of a closed table onto it, with the paper's
+    2 cm before the edge and with 9 cm (``Task.edge_clearance``)."""
+    sc = load_scenario("paper_lift")
+    task = replace(sc.task, table=Table(front_edge_x=0.68, top_height=0.9, open_below=False),
+                   start=Posture(box_center=(0.40, 0.15)), end=Posture(box_center=(0.78, 1.05)))
+    options = replace(sc.options, time_limit=60.0)
+    return {c: solve(sc.subject, replace(task, edge_clearance=c), options) for c in (None, 0.09)}
+
+
+def test_the_box_keeps_the_edge_clearance_until_it_is_above_the_top(edge_lifts):
+    for clearance, sol in edge_lifts.items():
+        assert sol.success, sol.summary()
+        assert sol.task.table_tolerance == (0.02 if clearance is None else clearance)
+        dense = sol.dense(per_interval=DENSE)
+        rule = table_rule(sol.task, dense["box_center"], sol.options.contact_tolerance)
+        assert rule.min() >= -BETWEEN_TOL, f"rule short by {-rule.min():.4f} m at {clearance}"
+    # The paper's lift passes within 9 cm of the edge below the top; with the clearance
+    # the box rises before it comes that near. A tighter rule cannot lower the optimum
+    # (here it costs 0.05 %; 0.1 % allows for the two local optima's tolerance).
+    near = edge_lifts[None]
+    wide = replace(near.task, edge_clearance=0.09)
+    assert table_rule(wide, near.dense(per_interval=DENSE)["box_center"],
+                      near.options.contact_tolerance).min() < -0.01
+    assert edge_lifts[0.09].stages[-1].objective >= near.stages[-1].objective * (1 - 1e-3)
+
+
+# -- a person on a platform -----------------------------------------------------------------------
+def test_on_a_platform_the_box_may_start_below_the_soles():
+    sc = load_scenario("paper_lift")
+    low = replace(sc.task, start=Posture(box_center=(0.45, 0.15 - 0.08)))
+    with pytest.raises(InputError) as info:
+        solve(sc.subject, low, sc.options)
+    assert info.value.field == "task.start"
+    sol = solve(sc.subject, replace(low, platform_height=0.08),
+                replace(sc.options, time_limit=60.0))
+    assert sol.success, sol.summary()
+    bottom = sol.dense(per_interval=DENSE)["box_center"][:, 1] - sol.task.box_height / 2
+    assert bottom[0] == pytest.approx(-0.08, abs=2e-3)
+    assert bottom.min() >= -0.08 - sol.options.contact_tolerance - BETWEEN_TOL

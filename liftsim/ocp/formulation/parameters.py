@@ -14,11 +14,12 @@ import numpy as np
 #: (``Dynamics.numbers.values``) follow as ``body``. ``step`` is the interval
 #: length, the lift time over N [s]: a parameter, so the stage kernels do not depend on N.
 #: ``table_top`` and ``floor`` are the lowest the box's bottom may be on the table and
-#: on the floor: the contact tolerance below the surface [m].
+#: on the floor: the contact tolerance below the surface [m]. ``tolerance`` keeps the box
+#: in front of the knee, ``edge_clearance`` in front of the table's edge (``Task.table_tolerance``).
 PARAMS = (
     ("step", 1), ("load", 1), ("box_width", 1), ("box_height", 1),
     ("table_edge", 1), ("table_top", 1), ("table_underside", 1), ("tolerance", 1),
-    ("floor", 1),
+    ("edge_clearance", 1), ("floor", 1),
     ("strength_flexion", 5), ("strength_extension", 5), ("cg_margin", 1), ("mgh", 1),
     ("stability_margin", 1), ("cg_start_x", 1), ("cg_end_z", 1), ("height", 1),
     ("head_axis", 1), ("jerk_weight", 1), ("jerk_change_weight", 1),

@@ -379,8 +379,8 @@ class _IfThen(Rule):
 class BoxTable(_IfThen):
     """The paper's first rule: the box does not cut the table top.
 
-    In front of the edge (less the tolerance), above the top, or, for a table
-    open below, wholly below the slab. For a closed table the third alternative
+    In front of the edge (less ``Task.table_tolerance``), above the top, or, for
+    a table open below, wholly below the slab. For a closed table the third alternative
     is kept but can never hold (the slab reaches the floor), so one NLP serves both.
     """
 
@@ -394,7 +394,7 @@ class BoxTable(_IfThen):
     def alternatives(self, s: StageView, smp: dict) -> ca.SX:
         bx, bz, hw, hh = s.box(smp)
         p = s.par
-        return ca.vertcat(p["table_edge"] - p["tolerance"] - (bx + hw), bz - hh - p["table_top"],
+        return ca.vertcat(p["table_edge"] - p["edge_clearance"] - (bx + hw), bz - hh - p["table_top"],
                           p["table_underside"] - (bz + hh))
 
 

@@ -1,7 +1,7 @@
 """Postures a lift must pass through, found before the solve: the way out from under a table.
 
 A box that starts under the top slab of an open table must come back until its
-front face is behind the edge (less the tolerance) before it can rise. At that
+front face is behind the edge (less ``Task.table_tolerance``) before it can rise. At that
 instant it is below the underside and in front of the legs, which stand on the
 fixed feet. :func:`exit_posture` looks for a posture that holds it there, clear
 of the body's obstacles (:mod:`liftsim.body.outline`), within the range of
@@ -111,7 +111,7 @@ def exit_posture(subject: Subject, task: Task, options: Options, dynamics: Dynam
     w, h = task.box_width, task.box_height
     # The OCP's underside: contact within the tolerance is contact.
     underside = table.top_height - table.thickness + options.contact_tolerance
-    exit_x = table.front_edge_x - task.tolerance - w / 2
+    exit_x = table.front_edge_x - task.table_tolerance - w / 2
     if grip[0] <= exit_x or grip[1] + h / 2 > underside + 1e-9:
         return None
     shapes = tuple(s for s in ("head", "trunk", "thigh", "shin")
@@ -150,8 +150,8 @@ def check_exit(subject: Subject, task: Task, options: Options, dynamics: Dynamic
         edge = task.table.front_edge_x
         raise InfeasibleError(
             f"the box starts under the table top and cannot come out: before it can rise, its "
-            f"front must be behind the edge at x = {edge:.2f} m (less the {task.tolerance:g} m "
-            f"tolerance), and {exc}. Start the box in front of the edge, move the table "
+            f"front must be behind the edge at x = {edge:.2f} m (less the {task.table_tolerance:g} m "
+            f"edge clearance), and {exc}. Start the box in front of the edge, move the table "
             "back or use a narrower box", constraint="layout.box_table") from None
 
 
