@@ -703,7 +703,7 @@ def main(argv: list[str] | None = None) -> int:
         lifts = [replace(lift, edge_clearance=(round(max(c, 0.0), 3)
                                                if args.edge_clearance == "measured"
                                                else float(args.edge_clearance)))
-                 for lift, c in zip(lifts, clearances)]
+                 for lift, c in zip(lifts, clearances, strict=True)]
         print(f"edge clearance: {args.edge_clearance} m; these lifts' box fronts were "
               f"{min(clearances):.3f}-{max(clearances):.3f} m before the table edge when the "
               f"box rose above the top (median {float(np.median(clearances)):.3f})")

@@ -182,8 +182,8 @@ class BoxLift:
         bottom = self.box_center[:, 1] - self.box_height / 2
         above = np.flatnonzero(bottom >= self.table.top_height)
         if above.size == 0:
-            raise InputError("box_center", float(bottom.max()),
-                             f"a box that rises above the table top at {self.table.top_height:.3f} m")
+            raise InputError("box_center", float(bottom.max()), "a box that rises above "
+                             f"the table top at {self.table.top_height:.3f} m")
         front = self.box_center[above[0], 0] + self.box_width / 2
         return float(self.table.front_edge_x - front)
 
@@ -192,8 +192,10 @@ class BoxLift:
         return Subject(height=self.height, mass=self.mass, **kwargs)
 
     def task(self, table: Table | None = None, tolerance: float = 0.02) -> Task:
-        """The task this lift performs: its end postures, duration, box and table, and
-        the floor the box starts on (``Task.platform_height``: how far below the soles).
+        """The task this lift performs: end postures, duration, box, table and floor.
+
+        The floor is where the box rests at lift-off (``Task.platform_height``:
+        how far below the soles).
 
         Args:
             table: another table (say, one moved to where the model's end

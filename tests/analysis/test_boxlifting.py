@@ -264,8 +264,8 @@ def test_the_measured_edge_clearance_is_the_room_before_the_edge_as_the_box_clea
     n = 40
     z = np.concatenate([np.linspace(hh, table.top_height + hh + 0.05, n // 2),
                         np.full(n // 2, table.top_height + hh + 0.05)])
-    x = np.concatenate([np.full(n // 2, table.front_edge_x - 0.07 - hw),
-                        np.linspace(table.front_edge_x - 0.07 - hw, table.front_edge_x + hw, n // 2)])
+    x0 = table.front_edge_x - 0.07 - hw
+    x = np.concatenate([np.full(n // 2, x0), np.linspace(x0, table.front_edge_x + hw, n // 2)])
     path = replace(lift, box_center=np.stack([x, z], axis=1))
     assert path.measured_edge_clearance == pytest.approx(0.07, abs=1e-9)
     # the task keeps the paper's tolerance unless the clearance is set
@@ -278,5 +278,5 @@ def test_the_measured_edge_clearance_is_the_room_before_the_edge_as_the_box_clea
     # a box that never clears the top has no such room
     low = replace(lift, box_center=np.stack([x, np.full(n, hh)], axis=1))
     with pytest.raises(InputError) as err:
-        low.measured_edge_clearance
+        _ = low.measured_edge_clearance
     assert err.value.field == "box_center"

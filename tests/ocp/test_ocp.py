@@ -14,11 +14,11 @@ import pinocchio as pin
 import pytest
 from helpers import PAPER_TOML
 
+from liftsim import InputError, Posture, Table, solve
 from liftsim.body.dynamics import dynamics_for
 from liftsim.body.model import load_model
 from liftsim.body.posture import end_postures
 from liftsim.ocp.formulation.motion import advance
-from liftsim import InputError, Posture, Table, solve
 from liftsim.scenario import load_scenario
 
 TOL = 1e-6  # constraint tolerance at the enforced instants
@@ -54,8 +54,9 @@ def slab_penetration(task, center: np.ndarray) -> np.ndarray:
 def table_rule(task, center: np.ndarray, contact_tolerance: float) -> np.ndarray:
     """The paper's box-table rule with clearance delta, >= 0 where it holds [m].
 
-    Either the box front plus delta (``Task.table_tolerance``) is behind the table edge, or the box is on or
-    above the top (within the contact tolerance), or (open below) under the slab.
+    Either the box front plus delta (``Task.table_tolerance``) is behind the edge, or
+    the box is on or above the top (within the contact tolerance), or (open below)
+    under the slab.
     """
     table = task.table
     hw, hh = task.box_width / 2, task.box_height / 2

@@ -394,7 +394,8 @@ class BoxTable(_IfThen):
     def alternatives(self, s: StageView, smp: dict) -> ca.SX:
         bx, bz, hw, hh = s.box(smp)
         p = s.par
-        return ca.vertcat(p["table_edge"] - p["edge_clearance"] - (bx + hw), bz - hh - p["table_top"],
+        return ca.vertcat(p["table_edge"] - p["edge_clearance"] - (bx + hw),
+                          bz - hh - p["table_top"],
                           p["table_underside"] - (bz + hh))
 
 
