@@ -152,7 +152,8 @@ def check_exit(subject: Subject, task: Task, options: Options, dynamics: Dynamic
             f"the box starts under the table top and cannot come out: before it can rise, its "
             f"front must be behind the edge at x = {edge:.2f} m (less the "
             f"{task.table_tolerance:g} m edge clearance), and {exc}. Start the box in front "
-            "of the edge, move the table back or use a narrower box", constraint="layout.box_table") from None
+            "of the edge, move the table back or use a narrower box",
+            constraint="layout.box_table") from None
 
 
 def through(q0: np.ndarray, via: np.ndarray, q1: np.ndarray, duration: float, n: int
