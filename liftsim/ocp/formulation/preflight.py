@@ -91,6 +91,43 @@ def smoothing_scale(duration: float) -> float:
     return (duration / SMOOTHING_REFERENCE_DURATION) ** 4
 
 
+#: The held effort rate at which the smoothing weights apply as given: the paper
+#: lift's (:func:`held_effort_rate`; the same without the table) [-].
+SMOOTHING_REFERENCE_EFFORT_RATE = 0.4454
+
+
+def held_effort_rate(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarray,
+                     q1: np.ndarray) -> float:
+    """The criterion's integrand held at rest, mean of the start and end postures [-].
+
+    sum over joints of (M / S)^2 with the static moments M of the body and the
+    load and the strengths S that resist them: how hard the lift is before it
+    moves. Over the population benchmark it follows the solved lifts' effort per
+    second (r = 0.81).
+    """
+    s_f, s_e = subject.strengths()
+    zero = np.zeros(5)
+    total = 0.0
+    for q in (q0, q1):
+        moments = np.array(dynamics.rnea(q, zero, zero, task.load, np.zeros(3))).ravel()
+        total += float(np.sum((moments / np.where(moments >= 0, s_f, s_e)) ** 2))
+    return total / 2
+
+
+def effort_scale(rate: float) -> float:
+    """What the smoothing weights are multiplied by for a lift of held effort ``rate``.
+
+    The effort of a heavy or weak-jointed lift is several times the paper's, so
+    with the paper's weights its smoothing's share of the criterion was a few
+    times smaller and its joints turned again (the knee three times in 9 of the
+    14 population lifts the plausibility check refused, every one with a held
+    rate above 1.4 against the paper's 0.445). Scaling by the rate keeps that
+    share; lighter lifts keep the weights as given (never less smoothing than
+    the paper lift's).
+    """
+    return max(1.0, rate / SMOOTHING_REFERENCE_EFFORT_RATE)
+
+
 def parameter_values(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
                      q0: np.ndarray, q1: np.ndarray) -> dict:
     """The task's and the body's parameters by name.
@@ -105,6 +142,8 @@ def parameter_values(subject: Subject, task: Task, options: Options, dynamics: D
     head_axis = float(np.linalg.norm(upright[:, POINT_INDEX["head"]]
                                      - upright[:, POINT_INDEX["hip"]]))
     top = (table.top_height - options.contact_tolerance) if table else 0.0
+    smoothing = smoothing_scale(task.duration) * effort_scale(
+        held_effort_rate(subject, task, dynamics, q0, q1))
     # A table closed below has no "below the slab": the slab reaches the floor.
     underside = ((table.top_height - table.thickness + options.contact_tolerance)
                  if table and table.open_below else -1e3)
@@ -119,7 +158,7 @@ def parameter_values(subject: Subject, task: Task, options: Options, dynamics: D
         "cg_margin": options.cg_margin, "mgh": subject.mass * GRAVITY * subject.height,
         "stability_margin": options.stability_margin, "cg_start_x": cg0[0], "cg_end_z": cg1[2],
         "height": subject.height, "head_axis": head_axis,
-        "jerk_weight": options.jerk_weight * smoothing_scale(task.duration),
-        "jerk_change_weight": options.jerk_change_weight * smoothing_scale(task.duration),
+        "jerk_weight": options.jerk_weight * smoothing,
+        "jerk_change_weight": options.jerk_change_weight * smoothing,
         "body": dynamics.numbers.values,
     }
