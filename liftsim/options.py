@@ -136,7 +136,10 @@ class Options:
             smooth and determines the arms, which the effort barely fixes; 0 is
             the paper's pure criterion. The solution reports the effort alone.
             It applies as given to a 2.6 s lift and scales with (T / 2.6 s)^4
-            (:func:`liftsim.ocp.formulation.preflight.smoothing_scale`). The
+            (:func:`liftsim.ocp.formulation.preflight.smoothing_scale`), and to
+            lifts no harder than the paper's: a heavier or weaker-jointed one
+            scales it with its held effort rate
+            (:func:`liftsim.ocp.formulation.preflight.effort_scale`). The
             default, 100: on the 29 lifts of the population benchmark (seed 19)
             that solved at 30, 60 and 100, 27 passed the independent
             plausibility check at 100, against 24 at 60 and 15 at 30, for 8 %

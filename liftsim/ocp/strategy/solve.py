@@ -50,7 +50,7 @@ from liftsim.errors import InputError
 from liftsim.ocp.formulation import schedule as sched
 from liftsim.ocp.formulation.motion import minimum_jerk
 from liftsim.ocp.formulation.multipliers import sensitivity
-from liftsim.ocp.formulation.parameters import parameter_vector
+from liftsim.ocp.formulation.parameters import parameter_vector, unpack_params
 from liftsim.ocp.formulation.preflight import (
     check_body_clearance,
     check_static_strength,
@@ -621,6 +621,8 @@ def _solution(run: StageRunner, result: SolvedStage, dynamics: Dynamics, origin:
     solution.extra["criterion"] = {
         "name": options.criterion, "jerk_weight": options.jerk_weight,
         "jerk_change_weight": options.jerk_change_weight,
+        # the weight in the criterion: scaled with the lift time and its held effort
+        "jerk_weight_applied": float(unpack_params(params)["jerk_weight"][0]),
         "objective": result.stats.objective,
         "effort": effort,
     }
