@@ -102,28 +102,28 @@ def test_the_smoothing_keeps_its_share_of_the_criterion_however_hard_the_lift():
     from liftsim.body.model import model_for
     from liftsim.body.posture import end_postures
     from liftsim.ocp.formulation.preflight import (
-        SMOOTHING_REFERENCE_EFFORT_RATE,
+        SMOOTHING_EFFORT_ONSET,
         effort_scale,
         held_effort_rate,
     )
     from liftsim.scenario import load_scenario
 
-    assert effort_scale(SMOOTHING_REFERENCE_EFFORT_RATE) == pytest.approx(1.0)
+    assert effort_scale(SMOOTHING_EFFORT_ONSET) == pytest.approx(1.0)
     assert effort_scale(0.1) == 1.0  # lighter lifts keep the weights as given
-    assert effort_scale(2 * SMOOTHING_REFERENCE_EFFORT_RATE) == pytest.approx(2.0)
+    assert effort_scale(2 * SMOOTHING_EFFORT_ONSET) == pytest.approx(4.0)
     sc = load_scenario("paper_lift")
     weights = []
-    for load in (sc.task.load, 3 * sc.task.load):
+    for load in (sc.task.load, 4 * sc.task.load):
         task = replace(sc.task, load=load)
         dyn = dynamics_for(model_for(sc.subject, task))
         q0, q1 = end_postures(sc.subject, task, dyn, 1e-3)
         rate = held_effort_rate(sc.subject, task, dyn, q0, q1)
-        if load == sc.task.load:  # the reference is the paper lift's own rate
-            assert rate == pytest.approx(SMOOTHING_REFERENCE_EFFORT_RATE, rel=2e-3)
+        if load == sc.task.load:  # the paper lift keeps its weights
+            assert rate == pytest.approx(0.4454, rel=2e-3)
         # the integrand by hand at the start posture: static moments over strengths
         s_f, s_e = sc.subject.strengths()
         tau = np.array(dyn.rnea(q0, np.zeros(5), np.zeros(5), load, np.zeros(3))).ravel()
         assert np.sum((tau / np.where(tau >= 0, s_f, s_e)) ** 2) <= 2 * rate + 1e-12
         weights.append(parameter_values(sc.subject, task, sc.options, dyn, q0, q1)["jerk_weight"])
     assert weights[0] == pytest.approx(sc.options.jerk_weight)
-    assert weights[1] > 2 * weights[0]
+    assert weights[1] > 1.5 * weights[0]

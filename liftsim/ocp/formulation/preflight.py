@@ -91,9 +91,10 @@ def smoothing_scale(duration: float) -> float:
     return (duration / SMOOTHING_REFERENCE_DURATION) ** 4
 
 
-#: The held effort rate at which the smoothing weights apply as given: the paper
-#: lift's (:func:`held_effort_rate`; the same without the table) [-].
-SMOOTHING_REFERENCE_EFFORT_RATE = 0.4454
+#: The held effort rate (:func:`held_effort_rate`) above which the smoothing grows
+#: [-]: above every measured lift of the validation (0.47-0.78) and the paper
+#: lift's (0.445), below the population lifts whose knee turned three times (>= 1.4).
+SMOOTHING_EFFORT_ONSET = 0.8
 
 
 def held_effort_rate(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarray,
@@ -118,14 +119,14 @@ def effort_scale(rate: float) -> float:
     """What the smoothing weights are multiplied by for a lift of held effort ``rate``.
 
     The effort of a heavy or weak-jointed lift is several times the paper's, so
-    with the paper's weights its smoothing's share of the criterion was a few
-    times smaller and its joints turned again (the knee three times in 9 of the
-    14 population lifts the plausibility check refused, every one with a held
-    rate above 1.4 against the paper's 0.445). Scaling by the rate keeps that
-    share; lighter lifts keep the weights as given (never less smoothing than
-    the paper lift's).
+    with the same weights its smoothing's share of the criterion is a few times
+    smaller, and its joints turned again: the knee three times in 9 of the 14
+    population lifts the plausibility check refused, each with a held rate of
+    1.4-1.9. ``(rate / 0.8)^2`` above :data:`SMOOTHING_EFFORT_ONSET` gives them
+    3-6 times the weight; lifts below it, the validation's measured ones among
+    them, keep the weights as given (``docs/smoothing.md``).
     """
-    return max(1.0, rate / SMOOTHING_REFERENCE_EFFORT_RATE)
+    return max(1.0, rate / SMOOTHING_EFFORT_ONSET) ** 2
 
 
 def parameter_values(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
