@@ -37,6 +37,7 @@ duration = 2.6                 # lift time [s], (0, 20]
 tolerance = 0.02               # clearance kept between box and table/body [m]
 # edge_clearance = 0.09        # room before the table's edge until the box is above the top
                                #   [m], 0-0.5 (default: the tolerance, the paper's)
+# platform_height = 0.0        # the feet this far above the floor the box may rest on [m], 0-0.5
 
 [task.start]                   # where the box starts: centre (x forward of the ankle, z up) [m]
 box_center = [0.45, 0.15]      # (or segment_angles_deg = [5 angles] for a given posture)
