@@ -37,8 +37,10 @@ def layout_hints(solution: Any) -> list[str]:
         if x + task.box_width / 2 > table.front_edge_x and z + task.box_height / 2 <= underside:
             notes.append(f"the box starts under the table top (its top at "
                          f"{z + task.box_height / 2:.3f} m, the underside at {underside:.3f} m): "
-                         "it must come out behind the edge at "
-                         f"{table.front_edge_x:.3f} m before it can rise")
+                         "its front must come back to "
+                         f"{table.front_edge_x - task.table_tolerance:.3f} m (the edge at "
+                         f"{table.front_edge_x:.3f} m less {task.table_tolerance:g} m) "
+                         "before it can rise")
     low, high = (np.degrees(b) for b in solution.subject.rom_rad())
     for name, row in (("start", 0), ("end", -1)):
         q = np.degrees(solution.q[row])
