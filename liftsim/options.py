@@ -147,7 +147,11 @@ class Options:
             time while the box is set down (docs/smoothing.md)
         jerk_change_weight: weight of the integral of the squared change of the
             jerk from one interval to the next (same units) [-]; it damps the
-            node-to-node zig-zag a piecewise-constant jerk allows; 0 turns it off
+            node-to-node zig-zag a piecewise-constant jerk allows; 0 turns it off.
+            Scaled as ``jerk_weight`` is. The default, 30: on 100 population
+            draws and their twins it made 70 of 72 solved lifts plausible
+            against 68, at the same solved count and time, and it changes the
+            validation's mean RMSE by 0.03 deg (docs/smoothing.md)
         criterion: what the lift minimises: ``"effort"`` (the paper's integral
             of sum (M/S)^2), ``"torque"`` (integral of sum M^2 / (m g h)^2),
             ``"jerk"`` (integral of sum jerk^2 / (1000 rad/s^3)^2), ``"power"``
@@ -191,7 +195,7 @@ class Options:
     time_limit: float | None = None
     tolerance: float = 1e-8
     jerk_weight: float = 100.0
-    jerk_change_weight: float = 0.0
+    jerk_change_weight: float = 30.0
     criterion: str = "effort"
     continuation: bool = True
     coarse_intervals: int = 15
