@@ -148,10 +148,9 @@ class Options:
         jerk_change_weight: weight of the integral of the squared change of the
             jerk from one interval to the next (same units) [-]; it damps the
             node-to-node zig-zag a piecewise-constant jerk allows; 0 turns it off.
-            Scaled as ``jerk_weight`` is. The default, 30: on 100 population
-            draws and their twins it made 70 of 72 solved lifts plausible
-            against 68, at the same solved count and time, and it changes the
-            validation's mean RMSE by 0.03 deg (docs/smoothing.md)
+            Scaled as ``jerk_weight`` is, but not yet independent of the grid:
+            its integrand is the change per interval, so its effect falls with
+            the square of the interval length (docs/smoothing.md)
         criterion: what the lift minimises: ``"effort"`` (the paper's integral
             of sum (M/S)^2), ``"torque"`` (integral of sum M^2 / (m g h)^2),
             ``"jerk"`` (integral of sum jerk^2 / (1000 rad/s^3)^2), ``"power"``
@@ -195,7 +194,7 @@ class Options:
     time_limit: float | None = None
     tolerance: float = 1e-8
     jerk_weight: float = 100.0
-    jerk_change_weight: float = 30.0
+    jerk_change_weight: float = 0.0
     criterion: str = "effort"
     continuation: bool = True
     coarse_intervals: int = 15

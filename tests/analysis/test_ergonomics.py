@@ -152,7 +152,8 @@ def test_sensitivity_reported_for_the_paper_lift(base_solution):
 
 def test_sensitivity_predicts_the_effect_of_relaxing_a_bound(paper):
     # A smooth problem (no disjunctions) with binding acceleration limits: the
-    # multipliers must predict the effort saved by relaxing every limit a little.
+    # multipliers must predict what relaxing every limit a little saves of the
+    # criterion the solver minimised (the effort plus the smoothing terms).
     subject = replace(paper.subject, acceleration_limit={j: 4.0 for j in JOINT_NAMES})
     options = replace(paper.options,
                       constraints=Constraints().without("layout", "body", "balance", "other"))
@@ -165,7 +166,8 @@ def test_sensitivity_predicts_the_effect_of_relaxing_a_bound(paper):
     relaxed = solve(looser, paper.task, options, initial_guess=tight)
     assert relaxed.success
     predicted = -group["multiplier_sum"] * step
-    assert relaxed.effort - tight.effort == pytest.approx(predicted, rel=0.2)
+    saved = relaxed.extra["criterion"]["objective"] - tight.extra["criterion"]["objective"]
+    assert saved == pytest.approx(predicted, rel=0.2)
 
 
 def test_report_names_the_active_groups(base_solution):
