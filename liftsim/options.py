@@ -136,9 +136,10 @@ class Options:
             smooth and determines the arms, which the effort barely fixes; 0 is
             the paper's pure criterion. The solution reports the effort alone.
             It applies as given to a 2.6 s lift and scales with (T / 2.6 s)^4
-            (:func:`liftsim.ocp.formulation.preflight.smoothing_scale`), and to
-            lifts no harder than the paper's: a heavier or weaker-jointed one
-            scales it with its held effort rate
+            (:func:`liftsim.ocp.formulation.preflight.smoothing_scale`); a lift
+            whose held effort rate is above 0.8 (heavier or weaker-jointed than
+            the measured validation lifts and the paper's, 0.445) scales it
+            further with the square of that rate
             (:func:`liftsim.ocp.formulation.preflight.effort_scale`). The
             default, 100: on the 29 lifts of the population benchmark (seed 19)
             that solved at 30, 60 and 100, 27 passed the independent
