@@ -236,6 +236,10 @@ class StageProblem:
 
     def group_slices(self) -> dict[str, np.ndarray]:
         """Row indices of every group name (over all stages)."""
+        return dict(self._group_slices)
+
+    @functools.cached_property
+    def _group_slices(self) -> dict[str, np.ndarray]:
         out: dict[str, list] = {}
         for i, name in enumerate(self.rows["group"]):
             out.setdefault(name, []).append(i)

@@ -10,7 +10,7 @@ tried until one succeeds:
   :mod:`liftsim.ocp.formulation.schedule`), so the result is a local optimum of the rules
   themselves, not only of the schedule. The nearest atlas lift is tried too and
   the better answer kept.
-* from the ``options.atlas_starts`` nearest lifts of the atlas
+* from the ``options.atlas_starts`` best starts among the nearest lifts of the atlas
   (:mod:`liftsim.ocp.strategy.atlas`), each stretched to the lift time and bent to the
   task's end postures: the same ``warm`` and ``switch`` stages.
 * for a box under an open table, from a motion through the posture that
@@ -98,6 +98,20 @@ UNITS = {"balance.stability": "moment about the foot's edge / (m g H)",
          "layout.box_table": "m", "layout.box_knee": "m", "layout.box_head": "m",
          "layout.box_trunk": "m", "layout.box_thigh": "m", "layout.box_shin": "m",
          "other.cg_behind": "m", "other.cg_above": "m"}
+#: Atlas lifts nearest by their task's features that are screened as starts
+#: (:func:`_ranked`); the ``options.atlas_starts`` best of them are tried.
+SCREENED_STARTS = 8
+#: Weight of a start's largest violation [m, or the rule's own unit] against
+#: its distance in the atlas's features [-] (:func:`_ranked`): 1 cm of a body
+#: or table rule broken counts as much as one unit of distance. Chosen on 42
+#: population lifts (22 that stopped at the time limit, 20 solved), each of their
+#: 8 nearest atlas lifts solved alone: by distance alone, 23 solved within four
+#: starts, after 392 iterations on average, and 11 ended more than 1 % above the
+#: best optimum of the 8 (once 110 %); with this weight 24, 302 and 7 (at most
+#: 18 %). Moments above strength are left out: a heavy lift breaks them from
+#: every start, and they told the starts that converge from those that do not
+#: apart no better than the distance.
+START_VIOLATION_WEIGHT = 100.0
 #: ``initial_guess`` that asks for the nearest lifts of :mod:`liftsim.ocp.strategy.atlas` (the
 #: default without a guess; kept as a name for scripts that ask for it).
 ATLAS = "atlas"
@@ -269,9 +283,58 @@ def _atlas_guesses(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndar
     return atlas.nearest(found, atlas.table_kind(task.table), count)
 
 
+def _start_violation(run: StageRunner, problem, bounds: tuple[np.ndarray, np.ndarray],
+                     lift: atlas.AtlasLift) -> float:
+    """The largest violation of a start from ``lift`` of every rule but strength.
+
+    ``bounds``: the rows' bounds without a mode schedule (the if-then rules'
+    rows free), with strength's rows free too. An if-then rule is violated by
+    as much as its best alternative falls short, which is what the schedule read
+    off this start would enforce.
+    """
+    w = problem.pack(*_motion_of(lift, run), run.params)
+    lbx, ubx = problem.variable_bounds(run.limits, run.q0, run.q1, run.use)
+    g = np.array(problem.constraint_function(np.clip(w, lbx, ubx), run.params)).ravel()
+    lbg, ubg = bounds
+    worst = float(max(0.0, np.max(lbg - g), np.max(g - ubg)))
+    for values in sched.alternatives(problem, w, run.params).values():
+        worst = max(worst, float(-values.max(axis=0).min()))
+    return worst
+
+
+def _ranked(run: StageRunner, dynamics: Dynamics,
+            candidates: list[tuple[atlas.AtlasLift, float]]
+            ) -> list[tuple[atlas.AtlasLift, float, float]]:
+    """Atlas lifts as starts, best first: by distance plus their start's violation.
+
+    The nearest lift by features is often not the start that converges: its
+    motion, stretched and bent to the task's end postures, can pass through the
+    table or the body (d190 of the population: the first three starts cut the
+    table top by 6-13 cm and stalled, the fourth cut nothing and solved). Each
+    candidate's start is evaluated once (a few milliseconds), and ranked by
+    distance + :data:`START_VIOLATION_WEIGHT` x its largest violation.
+
+    Returns:
+        (lift, distance, violation) triples; the violation is in the unit of its
+        rule (m for the layout).
+    """
+    if not candidates:
+        return []
+    problem = run.problem(dynamics, _structure(run.options, run.task, run.subject, "modes"))
+    lbg, ubg = problem.bounds(run.subject, None)
+    strength = problem.group_slices().get("kinetic.strength", np.array([], dtype=int))
+    lbg[strength], ubg[strength] = -np.inf, np.inf
+    scored = [(lift, d, _start_violation(run, problem, (lbg, ubg), lift))
+              for lift, d in candidates]
+    return sorted(scored, key=lambda item: item[1] + START_VIOLATION_WEIGHT * item[2])
+
+
 def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
                 ) -> tuple[SolvedStage | None, dict]:
-    """The warm stages from the nearest atlas lifts in turn, until one succeeds.
+    """The warm stages from the best ``count`` atlas starts in turn, until one succeeds.
+
+    The starts are the :data:`SCREENED_STARTS` nearest atlas lifts, ranked by
+    :func:`_ranked`.
 
     Returns:
         The last stage run (None if the atlas has no comparable lift) and what
@@ -280,12 +343,16 @@ def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
     s, t = run.subject, run.task
     origin: dict = {"from": ATLAS, "name": None, "used": False, "tried": []}
     stage = None
-    for lift, dist in _atlas_guesses(s, t, dynamics, run.q0, run.q1, count):
+    if count == 0:
+        return stage, origin
+    candidates = _atlas_guesses(s, t, dynamics, run.q0, run.q1, max(count, SCREENED_STARTS))
+    for lift, dist, excess in _ranked(run, dynamics, candidates)[:count]:
         if run.out_of_time():
             break
         stage = _warm_stages(run, dynamics, lift)
         origin["tried"].append(lift.name)
-        origin.update(name=lift.name, distance=round(dist, 3), used=stage.success)
+        origin.update(name=lift.name, distance=round(dist, 3), used=stage.success,
+                      start_violation=round(excess, 4))
         if stage.success:
             break
     return stage, origin
