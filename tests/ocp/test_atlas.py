@@ -165,3 +165,55 @@ def test_a_lift_too_fast_to_keep_balance_is_infeasible_by_the_balance_rule(durat
     others = {k: v for k, v in sol.violations.items()
               if k not in ("balance.stability", "bounds") and not k.startswith("transcription")}
     assert max(others.values()) <= 1e-6, others
+
+
+def _paper_runner():
+    """The paper lift's dynamics and a stage runner at its defaults."""
+    from liftsim.body.dynamics import dynamics_for
+    from liftsim.body.model import model_for
+    from liftsim.body.posture import end_postures
+    from liftsim.ocp.formulation.parameters import parameter_vector
+    from liftsim.ocp.formulation.preflight import parameter_values
+    from liftsim.ocp.strategy.stages import StageRunner
+    from liftsim.scenario import load_scenario
+
+    sc = load_scenario("paper_lift")
+    dynamics = dynamics_for(model_for(sc.subject, sc.task))
+    q0, q1 = end_postures(sc.subject, sc.task, dynamics, sc.options.contact_tolerance)
+    params = parameter_vector(parameter_values(sc.subject, sc.task, sc.options, dynamics, q0,
+                                               q1))
+    return dynamics, StageRunner(sc.subject, sc.task, sc.options, q0, q1, params, None)
+
+
+def test_starts_that_cut_the_table_rank_behind_a_farther_one_that_does_not(paper_solution):
+    """The ranking of atlas starts: distance plus 100 x the start's violation (issue 19)."""
+    from liftsim.ocp.formulation.motion import minimum_jerk
+    from liftsim.ocp.strategy import solve as solve_module
+
+    dynamics, run = _paper_runner()
+    s = paper_solution
+    solved = atlas.AtlasLift("solved", {}, "open", s.time, s.q, s.qd, s.qdd, s.jerk)
+    time, q, qd, qdd, jerk = minimum_jerk(run.q0, run.q1, run.task.duration, 50)
+    straight = atlas.AtlasLift("straight", {}, "open", time, q, qd, qdd, jerk)
+    ranked = solve_module._ranked(run, dynamics, [(straight, 2.0), (solved, 2.5)])
+    by_name = {lift.name: (d, v) for lift, d, v in ranked}
+    # The solved motion breaks no rule; the straight one goes through the table's slab.
+    assert by_name["solved"][1] <= 1e-6
+    assert by_name["straight"][1] > 0.05
+    assert [lift.name for lift, _, _ in ranked] == ["solved", "straight"]
+    merits = [d + solve_module.START_VIOLATION_WEIGHT * v for _, d, v in ranked]
+    assert merits == sorted(merits)
+
+
+def test_the_atlas_starts_tried_are_the_best_ranked_of_the_nearest(paper_solution):
+    from liftsim.ocp.strategy import solve as solve_module
+
+    dynamics, run = _paper_runner()
+    nearest = solve_module._atlas_guesses(run.subject, run.task, dynamics, run.q0, run.q1,
+                                          solve_module.SCREENED_STARTS)
+    ranked = solve_module._ranked(run, dynamics, nearest)
+    assert sorted(lift.name for lift, _, _ in ranked) == sorted(lift.name for lift, _ in nearest)
+    assert all(v >= 0 for _, _, v in ranked)
+    origin = paper_solution.extra["warm_start"]
+    assert origin["tried"][0] == ranked[0][0].name
+    assert origin["start_violation"] == pytest.approx(ranked[0][2], abs=1e-4)
