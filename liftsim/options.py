@@ -169,9 +169,10 @@ class Options:
             Without smoothing (both jerk weights 0) the arms are nearly free and
             the coarse motion led to a 2 % higher optimum on the table lift, so
             the pass is skipped there
-        atlas_starts: how many of the atlas's nearest solved lifts
-            (:mod:`liftsim.ocp.strategy.atlas`) a solve without a guess of the caller's
-            starts from in turn, before the start through the way out from under
+        atlas_starts: how many atlas lifts (:mod:`liftsim.ocp.strategy.atlas`)
+            a solve without a guess of the caller's starts from in turn, the
+            best of the 8 nearest by distance and start violation
+            (:func:`liftsim.ocp.strategy.solve._ranked`), before the start through the way out from under
             the table and the coarse and cold stages; 0: neither of these
             starts, the coarse and cold stages only. Default 4: the nearest
             entries are often not the ones that converge (of the 28
