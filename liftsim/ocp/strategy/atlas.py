@@ -118,17 +118,32 @@ def distance(a: dict[str, float], b: dict[str, float], kind_a: str = "", kind_b:
     return d + (KIND_PENALTY if kind_a != kind_b else 0.0)
 
 
-def _entry(e: dict) -> AtlasLift:
-    jerk = np.asarray(e["jerk"], dtype=float)
-    n = jerk.shape[0]
-    time = np.linspace(0.0, e["features"]["duration"], n + 1)
-    h = np.diff(time)
-    q = np.zeros((n + 1, jerk.shape[1]))
-    qd, qdd = np.zeros_like(q), np.zeros_like(q)
-    q[0] = e["q0"]
-    for k in range(n):  # the motion is exact for piecewise-constant jerk
-        q[k + 1], qd[k + 1], qdd[k + 1] = advance(q[k], qd[k], qdd[k], jerk[k], h[k])
-    return AtlasLift(e["name"], e["features"], e["kind"], time, q, qd, qdd, jerk)
+def _entries(entries: list[dict]) -> list[AtlasLift]:
+    """Atlas entries with their motions, integrated from rest for all lifts of a grid at once.
+
+    A lift's motion follows from its start posture and jerks; integrating the
+    entries one by one cost 0.16 s per process, on every first solve.
+    """
+    out: list[AtlasLift | None] = [None] * len(entries)
+    by_size: dict[int, list[int]] = {}
+    for i, e in enumerate(entries):
+        by_size.setdefault(len(e["jerk"]), []).append(i)
+    for n, members in by_size.items():
+        jerk = np.array([entries[i]["jerk"] for i in members], dtype=float)  # (lifts, n, 5)
+        duration = np.array([entries[i]["features"]["duration"] for i in members])
+        h = (duration / n)[:, None]
+        q = np.zeros((len(members), n + 1, jerk.shape[2]))
+        qd, qdd = np.zeros_like(q), np.zeros_like(q)
+        q[:, 0] = [entries[i]["q0"] for i in members]
+        for k in range(n):  # the motion is exact for piecewise-constant jerk
+            q[:, k + 1], qd[:, k + 1], qdd[:, k + 1] = advance(q[:, k], qd[:, k], qdd[:, k],
+                                                               jerk[:, k], h)
+        for row, i in enumerate(members):
+            e = entries[i]
+            out[i] = AtlasLift(e["name"], e["features"], e["kind"],
+                               np.linspace(0.0, duration[row], n + 1), q[row], qd[row],
+                               qdd[row], jerk[row])
+    return out
 
 
 @functools.lru_cache(maxsize=4)
@@ -140,7 +155,7 @@ def lifts(path: Path = PATH) -> tuple[AtlasLift, ...]:
     if data.get("format") != FORMAT:
         raise LiftsimError(f"{path} has format {data.get('format')!r}, not {FORMAT}; "
                            "rebuild it with: python -m liftsim.sweep.atlas_build")
-    return tuple(_entry(e) for e in data["lifts"])
+    return tuple(_entries(data["lifts"]))
 
 
 def entry(name: str, kind: str, task_features: dict[str, float], q: np.ndarray,
