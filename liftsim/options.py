@@ -172,7 +172,7 @@ class Options:
         atlas_starts: how many atlas lifts (:mod:`liftsim.ocp.strategy.atlas`)
             a solve without a guess of the caller's starts from in turn, the
             best of the 8 nearest by distance and start violation
-            (:func:`liftsim.ocp.strategy.solve._ranked`), before the start through the way out from under
+            (:mod:`liftsim.ocp.strategy.starts`), before the start through the way out from under
             the table and the coarse and cold stages; 0: neither of these
             starts, the coarse and cold stages only. Default 4: the nearest
             entries are often not the ones that converge (of the 28

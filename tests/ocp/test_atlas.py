@@ -188,30 +188,34 @@ def _paper_runner():
 def test_starts_that_cut_the_table_rank_behind_a_farther_one_that_does_not(paper_solution):
     """The ranking of atlas starts: distance plus 100 x the start's violation (issue 19)."""
     from liftsim.ocp.formulation.motion import minimum_jerk
-    from liftsim.ocp.strategy import solve as solve_module
+    from liftsim.ocp.strategy import starts
+    from liftsim.ocp.strategy.solve import _structure
 
     dynamics, run = _paper_runner()
     s = paper_solution
     solved = atlas.AtlasLift("solved", {}, "open", s.time, s.q, s.qd, s.qdd, s.jerk)
     time, q, qd, qdd, jerk = minimum_jerk(run.q0, run.q1, run.task.duration, 50)
     straight = atlas.AtlasLift("straight", {}, "open", time, q, qd, qdd, jerk)
-    ranked = solve_module._ranked(run, dynamics, [(straight, 2.0), (solved, 2.5)])
+    problem = run.problem(dynamics, _structure(run.options, run.task, run.subject, "modes"))
+    ranked = starts.ranked(run, problem, [(straight, 2.0), (solved, 2.5)])
     by_name = {lift.name: (d, v) for lift, d, v in ranked}
     # The solved motion breaks no rule; the straight one goes through the table's slab.
     assert by_name["solved"][1] <= 1e-6
     assert by_name["straight"][1] > 0.05
     assert [lift.name for lift, _, _ in ranked] == ["solved", "straight"]
-    merits = [d + solve_module.START_VIOLATION_WEIGHT * v for _, d, v in ranked]
+    merits = [d + starts.START_VIOLATION_WEIGHT * v for _, d, v in ranked]
     assert merits == sorted(merits)
 
 
 def test_the_atlas_starts_tried_are_the_best_ranked_of_the_nearest(paper_solution):
-    from liftsim.ocp.strategy import solve as solve_module
+    from liftsim.ocp.strategy import starts
+    from liftsim.ocp.strategy.solve import _structure
 
     dynamics, run = _paper_runner()
-    nearest = solve_module._atlas_guesses(run.subject, run.task, dynamics, run.q0, run.q1,
-                                          solve_module.SCREENED_STARTS)
-    ranked = solve_module._ranked(run, dynamics, nearest)
+    nearest = starts.nearest_lifts(run.subject, run.task, dynamics, run.q0, run.q1,
+                                   starts.SCREENED_STARTS)
+    problem = run.problem(dynamics, _structure(run.options, run.task, run.subject, "modes"))
+    ranked = starts.ranked(run, problem, nearest)
     assert sorted(lift.name for lift, _, _ in ranked) == sorted(lift.name for lift, _ in nearest)
     assert all(v >= 0 for _, _, v in ranked)
     origin = paper_solution.extra["warm_start"]

@@ -58,7 +58,7 @@ from liftsim.ocp.formulation.preflight import (
     points_at_rest,
 )
 from liftsim.ocp.formulation.rules import Structure
-from liftsim.ocp.strategy import atlas
+from liftsim.ocp.strategy import atlas, starts
 from liftsim.ocp.strategy.assemble import assemble
 from liftsim.ocp.strategy.stages import Progress, SolvedStage, StageRunner, WarmStart, violations
 from liftsim.ocp.strategy.waypoints import check_exit, through
@@ -98,20 +98,6 @@ UNITS = {"balance.stability": "moment about the foot's edge / (m g H)",
          "layout.box_table": "m", "layout.box_knee": "m", "layout.box_head": "m",
          "layout.box_trunk": "m", "layout.box_thigh": "m", "layout.box_shin": "m",
          "other.cg_behind": "m", "other.cg_above": "m"}
-#: Atlas lifts nearest by their task's features that are screened as starts
-#: (:func:`_ranked`); the ``options.atlas_starts`` best of them are tried.
-SCREENED_STARTS = 8
-#: Weight of a start's largest violation [m, or the rule's own unit] against
-#: its distance in the atlas's features [-] (:func:`_ranked`): 1 cm of a body
-#: or table rule broken counts as much as one unit of distance. Chosen on 42
-#: population lifts (22 that stopped at the time limit, 20 solved), each of their
-#: 8 nearest atlas lifts solved alone: by distance alone, 23 solved within four
-#: starts, after 392 iterations on average, and 11 ended more than 1 % above the
-#: best optimum of the 8 (once 110 %); with this weight 24, 302 and 7 (at most
-#: 18 %). Moments above strength are left out: a heavy lift breaks them from
-#: every start, and they told the starts that converge from those that do not
-#: apart no better than the distance.
-START_VIOLATION_WEIGHT = 100.0
 #: ``initial_guess`` that asks for the nearest lifts of :mod:`liftsim.ocp.strategy.atlas` (the
 #: default without a guess; kept as a name for scripts that ask for it).
 ATLAS = "atlas"
@@ -133,12 +119,6 @@ def _check_arguments(subject: object, task: object, options: object, progress: o
         check_instance("initial_guess", initial_guess, Solution,
                        f'a liftsim.Solution, "{ATLAS}" or None')
     check_layout(task, subject.height)
-
-
-def _motion_of(guess: Solution | atlas.AtlasLift, run: StageRunner) -> tuple[np.ndarray, ...]:
-    """Node states and jerks of a known motion on this task's grid, lift time and end postures."""
-    return atlas.start_motion(guess.time, guess.q, guess.qd, guess.qdd, guess.jerk, run.q0,
-                              run.q1, run.task.duration, run.options.intervals)
 
 
 @dataclass(frozen=True)
@@ -199,7 +179,7 @@ def _warm_stages(run: StageRunner, dynamics: Dynamics,
                            warm=(previous.lam_g, previous.lam_x), solver="ipopt",
                            fallback=False, max_iterations=budget)
     problem = run.problem(dynamics, _structure(o, t, s, "modes"))
-    w = problem.pack(*_motion_of(guess, run), run.params)
+    w = problem.pack(*starts.motion_of(guess, run), run.params)
     schedule = sched.from_values(sched.alternatives(problem, w, run.params))
     name = name if not relax else "without-" + "+".join(relax)
     stage = run.run(name, problem, w, schedule, warm=True, fallback=False,
@@ -273,68 +253,12 @@ def _coarse_guess(subject: Subject, task: Task, options: Options, dynamics: Dyna
     return (coarse if coarse.success else None), origin
 
 
-def _atlas_guesses(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarray,
-                   q1: np.ndarray, count: int) -> list[tuple[atlas.AtlasLift, float]]:
-    """The ``count`` atlas lifts nearest to the task, nearest first, with their distances."""
-    grip = POINT_INDEX["grip"]
-    boxes = [points_at_rest(dynamics, q)[:, grip] for q in (q0, q1)]
-    weakest = min(subject.strength_multiplier.as_array())
-    found = atlas.features(subject.height, subject.mass, task, *boxes, weakest=weakest)
-    return atlas.nearest(found, atlas.table_kind(task.table), count)
-
-
-def _start_violation(run: StageRunner, problem, bounds: tuple[np.ndarray, np.ndarray],
-                     lift: atlas.AtlasLift) -> float:
-    """The largest violation of a start from ``lift`` of every rule but strength.
-
-    ``bounds``: the rows' bounds without a mode schedule (the if-then rules'
-    rows free), with strength's rows free too. An if-then rule is violated by
-    as much as its best alternative falls short, which is what the schedule read
-    off this start would enforce.
-    """
-    w = problem.pack(*_motion_of(lift, run), run.params)
-    lbx, ubx = problem.variable_bounds(run.limits, run.q0, run.q1, run.use)
-    g = np.array(problem.constraint_function(np.clip(w, lbx, ubx), run.params)).ravel()
-    lbg, ubg = bounds
-    worst = float(max(0.0, np.max(lbg - g), np.max(g - ubg)))
-    for values in sched.alternatives(problem, w, run.params).values():
-        worst = max(worst, float(-values.max(axis=0).min()))
-    return worst
-
-
-def _ranked(run: StageRunner, dynamics: Dynamics,
-            candidates: list[tuple[atlas.AtlasLift, float]]
-            ) -> list[tuple[atlas.AtlasLift, float, float]]:
-    """Atlas lifts as starts, best first: by distance plus their start's violation.
-
-    The nearest lift by features is often not the start that converges: its
-    motion, stretched and bent to the task's end postures, can pass through the
-    table or the body (d190 of the population: the first three starts cut the
-    table top by 6-13 cm and stalled, the fourth cut nothing and solved). Each
-    candidate's start is evaluated once (a few milliseconds), and ranked by
-    distance + :data:`START_VIOLATION_WEIGHT` x its largest violation.
-
-    Returns:
-        (lift, distance, violation) triples; the violation is in the unit of its
-        rule (m for the layout).
-    """
-    if not candidates:
-        return []
-    problem = run.problem(dynamics, _structure(run.options, run.task, run.subject, "modes"))
-    lbg, ubg = problem.bounds(run.subject, None)
-    strength = problem.group_slices().get("kinetic.strength", np.array([], dtype=int))
-    lbg[strength], ubg[strength] = -np.inf, np.inf
-    scored = [(lift, d, _start_violation(run, problem, (lbg, ubg), lift))
-              for lift, d in candidates]
-    return sorted(scored, key=lambda item: item[1] + START_VIOLATION_WEIGHT * item[2])
-
-
 def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
                 ) -> tuple[SolvedStage | None, dict]:
     """The warm stages from the best ``count`` atlas starts in turn, until one succeeds.
 
-    The starts are the :data:`SCREENED_STARTS` nearest atlas lifts, ranked by
-    :func:`_ranked`.
+    The starts are the :data:`~liftsim.ocp.strategy.starts.SCREENED_STARTS`
+    nearest atlas lifts, ranked by :func:`liftsim.ocp.strategy.starts.ranked`.
 
     Returns:
         The last stage run (None if the atlas has no comparable lift) and what
@@ -345,8 +269,10 @@ def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
     stage = None
     if count == 0:
         return stage, origin
-    candidates = _atlas_guesses(s, t, dynamics, run.q0, run.q1, max(count, SCREENED_STARTS))
-    for lift, dist, excess in _ranked(run, dynamics, candidates)[:count]:
+    candidates = starts.nearest_lifts(s, t, dynamics, run.q0, run.q1,
+                                      max(count, starts.SCREENED_STARTS))
+    problem = run.problem(dynamics, _structure(run.options, t, s, "modes"))
+    for lift, dist, excess in starts.ranked(run, problem, candidates)[:count]:
         if run.out_of_time():
             break
         stage = _warm_stages(run, dynamics, lift)
@@ -583,7 +509,7 @@ def _diagnose(run: StageRunner, dynamics: Dynamics, failed: SolvedStage,
     (:func:`_restored`). If none does, the failed stage is returned as it was.
     The second value is the start record of a restored solution, else None.
     """
-    guesses = _atlas_guesses(run.subject, run.task, dynamics, run.q0, run.q1, 1)
+    guesses = starts.nearest_lifts(run.subject, run.task, dynamics, run.q0, run.q1, 1)
     if via is None and not guesses:
         return failed, None
     lift = guesses[0][0] if guesses else via
