@@ -146,12 +146,12 @@ class Options:
             plausibility check at 100, against 24 at 60 and 15 at 30, for 8 %
             more effort (median, at most 17 %); at 30 the knee bends a second
             time while the box is set down (docs/smoothing.md)
-        jerk_change_weight: weight of the integral of the squared change of the
-            jerk from one interval to the next (same units) [-]; it damps the
-            node-to-node zig-zag a piecewise-constant jerk allows; 0 turns it off.
-            Scaled as ``jerk_weight`` is, but not yet independent of the grid:
-            its integrand is the change per interval, so its effect falls with
-            the square of the interval length (docs/smoothing.md)
+        jerk_change_weight: weight of the integral of the squared rate of
+            change of the jerk from one interval to the next, times (0.052 s)^2,
+            the paper lift's interval (same units as ``jerk_weight``) [-]; it
+            damps the node-to-node zig-zag a piecewise-constant jerk allows, the
+            same on any grid; 0 turns it off. Scaled with the lift time and the
+            effort as ``jerk_weight`` is (docs/smoothing.md)
         criterion: what the lift minimises: ``"effort"`` (the paper's integral
             of sum (M/S)^2), ``"torque"`` (integral of sum M^2 / (m g h)^2),
             ``"jerk"`` (integral of sum jerk^2 / (1000 rad/s^3)^2), ``"power"``

@@ -84,3 +84,42 @@ def test_pack_and_unpack_are_inverse(problem):
     out = problem.unpack(problem.pack(q, qd, qdd, jerk, p))
     for a, b in ((q, out["q"]), (qd, out["qd"]), (qdd, out["qdd"]), (jerk, out["jerk"])):
         np.testing.assert_array_equal(a, b)
+
+
+def test_the_jerk_change_term_pays_the_same_for_one_motion_on_any_grid():
+    """SNAP_STEP^2 / h x sum (change of jerk)^2 approximates one integral on every grid.
+
+    A minimum-jerk motion (its jerk a quadratic in time) is put on 25 and on 50
+    intervals; the criterion's jerk-change term (the objective with a weight of
+    1 less the objective without it) agrees within 10 % (the piecewise-constant
+    jerk resolves the motion's snap to first order), where the per-interval form
+    it replaced fell by 4x from the coarse grid to the fine one.
+    """
+    from liftsim.body.model import model_for
+    from liftsim.body.posture import end_postures
+    from liftsim.ocp.formulation.motion import minimum_jerk
+    from liftsim.ocp.formulation.parameters import parameter_vector
+    from liftsim.ocp.formulation.preflight import parameter_values
+    from liftsim.ocp.strategy.solve import _structure
+    from liftsim.options import Options
+    from liftsim.scenario import load_scenario
+
+    sc = load_scenario("paper_lift")
+    dynamics = dynamics_for(model_for(sc.subject, sc.task))
+    q0, q1 = end_postures(sc.subject, sc.task, dynamics, sc.options.contact_tolerance)
+    terms = []
+    for n in (25, 50):
+        values = {}
+        for weight in (0.0, 1.0):
+            options = Options(intervals=n, jerk_weight=0.0, jerk_change_weight=weight)
+            values[weight] = parameter_vector(parameter_values(sc.subject, sc.task, options,
+                                                               dynamics, q0, q1))
+        problem = StageProblem(dynamics, _structure(Options(intervals=n), sc.task, sc.subject,
+                                                    "modes"))
+        _, q, qd, qdd, jerk = minimum_jerk(q0, q1, sc.task.duration, n)
+        w = problem.pack(q, qd, qdd, jerk, values[0.0])
+        e = problem._expressions
+        f = ca.Function("f", [e["x"], e["p"]], [e["f"]])
+        terms.append(float(f(w, values[1.0])) - float(f(w, values[0.0])))
+    assert terms[0] > 0
+    assert terms[1] == pytest.approx(terms[0], rel=0.1), terms

@@ -346,9 +346,9 @@ class StageProblem:
                         w[lay.z0(k) + offset:lay.z0(k) + offset + var.size] = values[row]
                 offset += var.size
         self._accumulate(w, probes)
-        offset = 3 * NQ  # jerk_previous is the first rule state
-        for k in range(1, n + 1):
-            w[lay.z0(k) + offset:lay.z0(k) + offset + NQ] = jerk[k - 1]
+        offset = 3 * NQ  # jerk_previous is the first rule state; free at the first node
+        for k in range(n + 1):
+            w[lay.z0(k) + offset:lay.z0(k) + offset + NQ] = jerk[max(k - 1, 0)]
         return w
 
     def _accumulate(self, w: np.ndarray, probes: dict) -> None:

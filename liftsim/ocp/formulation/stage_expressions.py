@@ -27,6 +27,12 @@ from liftsim.ocp.formulation.rules import RULES, Group, StageView, Structure, Va
 
 NQ = 5
 JERK_SCALE = 1000.0  # [rad/s^3], normalises the jerk terms
+#: The interval the jerk-change term is stated for [s]: the paper lift's, 2.6 s / 50.
+#: The term is SNAP_STEP^2 / h x sum (change of jerk)^2, i.e. SNAP_STEP^2 x the
+#: integral of the squared rate of the jerk (the snap, the change over h), so a
+#: finer or coarser grid of the same motion pays the same, and at this interval
+#: it equals the per-interval form it replaced (h x sum (change)^2).
+SNAP_STEP = 0.052
 MINIMAX_EFFORT_WEIGHT = 1e-3
 POINTS = ("grip", "ankle", "knee", "hip", "shoulder", "head")
 
@@ -93,7 +99,10 @@ class StageExpressions:
         s = StageView(st, par, h, terminal, node, mid, samples, cg, jerk)
         # The previous interval's jerk, carried as a state, so that its change is a
         # stage term (the jerk-change weight of the criterion).
-        previous = s.declare(Variable("jerk_previous", NQ, kind="state", start=0.0))
+        # Free at the first node (it starts equal to the first jerk): a jump of the
+        # jerk at the start has no snap the grid could resolve, and on a finer grid
+        # it would cost ever more (SNAP_STEP^2 / h).
+        previous = s.declare(Variable("jerk_previous", NQ, kind="state"))
         if not terminal:
             s.variables[-1].next = jerk
         s.probes["_jerk_previous"] = previous
@@ -145,7 +154,8 @@ class StageExpressions:
         if crit == "minimax":
             mid_term = MINIMAX_EFFORT_WEIGHT * mid_term
         jerk_term = h * ca.sumsqr(s.jerk) / JERK_SCALE**2
-        change = h * ca.sumsqr(s.jerk - s.probes.pop("_jerk_previous")) / JERK_SCALE**2
+        change = (SNAP_STEP**2 / h * ca.sumsqr(s.jerk - s.probes.pop("_jerk_previous"))
+                  / JERK_SCALE**2)
         if crit == "jerk":
             return jerk_term
         return (node_term + mid_term + par["jerk_weight"] * jerk_term
