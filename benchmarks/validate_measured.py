@@ -329,7 +329,8 @@ def blend_rmse(lift: BoxLift) -> dict[str, float]:
 
 def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float,
              samples: int, continuation: str = "auto", strength: dict | None = None,
-             cutoff_hz: float = CUTOFF_HZ, figures: Path | None = None) -> dict:
+             cutoff_hz: float = CUTOFF_HZ, figures: Path | None = None,
+             clearance_behind_knee: bool = False) -> dict:
     """Solve one lift and score it; a failure is reported, not raised.
 
     Args:
@@ -344,6 +345,8 @@ def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float
         strength: Subject fields of the strength (none: the paper's)
         cutoff_hz: low-pass cut-off of the inverse dynamics [Hz]
         figures: a folder for each solved lift's figures (:func:`save_figures`), or None
+        clearance_behind_knee: keep the edge clearance on a lift whose box starts
+            or ends behind the model's knee (by default those keep the tolerance)
 
     Returns:
         The row: ``relaxed`` lists the rules turned off, ``adapted`` every other
@@ -372,7 +375,7 @@ def validate(lift: BoxLift, options: Options, table_mode: str, rom_margin: float
             # Not a relaxation: the full problem still enforces the paper's rule.
             row["adapted"].append("no continuation")
             options = replace(options, continuation=False)
-        if task.edge_clearance is not None and min(clearance) < 0:
+        if task.edge_clearance is not None and min(clearance) < 0 and not clearance_behind_knee:
             # The model's box starts (or ends) with its rear behind the model's knee,
             # 10-13 cm nearer the body than the measured box (S1, S3): it must come
             # forward past the knee as it rises, which leaves no room before the edge.
@@ -645,6 +648,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="instants of the angle comparison over normalised time")
     parser.add_argument("--without", nargs="*", default=[], metavar="SWITCH",
                         help="constraint switches or classes to turn off (liftsim.Constraints)")
+    parser.add_argument("--clearance-behind-knee", action="store_true",
+                        help="keep the edge clearance on lifts whose box starts or ends "
+                             "behind the model's knee (default: those keep the tolerance)")
     parser.add_argument("--continuation", choices=("auto", "on", "off"), default="auto",
                         help="liftsim's smooth first stage: auto = off where an end posture "
                              "has the box not in front of the knee (the stage is then "
@@ -732,7 +738,8 @@ def main(argv: list[str] | None = None) -> int:
         strength = ({"sex": args.sex, "age": ages[lift.subject_id],
                      "strength_percentile": args.percentile} if ages else None)
         rows.append(validate(lift, options, args.table, args.rom_margin, args.samples,
-                             args.continuation, strength, args.cutoff_hz, args.figures))
+                             args.continuation, strength, args.cutoff_hz, args.figures,
+                             args.clearance_behind_knee))
         print_row(rows[-1])
     text = summary(rows) + "".join(f"\nskipped {m}" for m in skipped)
     print(text)
