@@ -151,7 +151,11 @@ class Options:
             the paper lift's interval (same units as ``jerk_weight``) [-]; it
             damps the node-to-node zig-zag a piecewise-constant jerk allows, the
             same on any grid; 0 turns it off. Scaled with the lift time and the
-            effort as ``jerk_weight`` is (docs/smoothing.md)
+            effort as ``jerk_weight`` is. The default, 30: on the population
+            benchmark (200 draws and twins) 138 of 142 solved lifts passed the
+            plausibility check against 136 of 143 at 0, for 0.4 % more effort
+            (median); the measured lifts' mean RMSE 7.90 against 7.86 deg
+            (docs/smoothing.md)
         criterion: what the lift minimises: ``"effort"`` (the paper's integral
             of sum (M/S)^2), ``"torque"`` (integral of sum M^2 / (m g h)^2),
             ``"jerk"`` (integral of sum jerk^2 / (1000 rad/s^3)^2), ``"power"``
@@ -196,7 +200,7 @@ class Options:
     time_limit: float | None = None
     tolerance: float = 1e-8
     jerk_weight: float = 100.0
-    jerk_change_weight: float = 0.0
+    jerk_change_weight: float = 30.0
     criterion: str = "effort"
     continuation: bool = True
     coarse_intervals: int = 15

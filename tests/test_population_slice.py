@@ -38,12 +38,13 @@ CHECKER = REPO.parent / "shared" / "tools" / "plausibility_check.py"
 #: Known misses of issue 19's targets, measured on this tree (its note has the figures).
 #: With four atlas starts every lift of the slice solves (d005, d018, d016-light
 #: did not with two; d012 and its twins did not with two after the atlas was
-#: rebuilt). One solved lift is not smooth: d005 (20.7 kg in 1.65 s), whose
-#: moments zig-zag. d021 (16.6 kg onto a 1.14 m table), whose knee turned three
-#: times, passes since the smoothing grows with the held effort rate.
+#: rebuilt). Every solved lift is smooth: d021 (16.6 kg onto a 1.14 m table),
+#: whose knee turned three times, passes since the smoothing grows with the held
+#: effort rate, and d005 (20.7 kg in 1.65 s), whose moments zig-zagged, since the
+#: jerk-change weight is 30.
 #: Not strict: a lift that starts passing does not fail the suite.
 UNSOLVED: set[str] = set()
-NOT_SMOOTH = {"d005"}
+NOT_SMOOTH: set[str] = set()
 
 
 def _param(draw_id: str, known: set[str] = frozenset(), why: str = ""):
