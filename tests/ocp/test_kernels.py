@@ -504,3 +504,24 @@ def test_a_process_picks_up_the_o1_library_once_it_exists(tmp_path, staged):
     best = kernels.compiled(tiny, cache_dir=tmp_path)
     assert best is not fast and kernels.is_compiled(best) and len(kernels._loaded) == 2
     assert float(best(0.5)) == pytest.approx(float(fast(0.5)), rel=1e-15)
+
+
+@needs_compiler
+def test_a_fast_build_left_by_a_single_level_process_gets_its_optimised_build_queued(
+        tmp_path, monkeypatch, staged):
+    """A -O0 library built with LIFTSIM_CFLAGS=-O0 (the test suite) is upgraded later."""
+    names = ["ktest_value", "ktest_norm"]
+    monkeypatch.setenv(kernels.ENV_CFLAGS, " ".join(kernels.FIRST_BUILD))
+    only = kernels.library("kernels", names, _two_kernels, fingerprint="rq", cache_dir=tmp_path)
+    assert only.optimised is None and not toolchain.queued(tmp_path)
+    monkeypatch.delenv(kernels.ENV_CFLAGS)
+    kernels._loaded.clear()
+    staged_lib = kernels.library("kernels", names, _two_kernels, fingerprint="rq",
+                                 cache_dir=tmp_path)
+    # The -O0 file of the staged build is the one the single-level process left.
+    assert staged_lib.path == only.path and not staged_lib.optimised.exists()
+    (job,) = toolchain.queued(tmp_path)
+    assert job.name.endswith(staged_lib.optimised.name) and tmp_path in staged
+    assert toolchain.run_upgrades(tmp_path) == 1 and staged_lib.optimised.exists()
+    # Queued once only: a later process finds the marker (and here the -O1 itself).
+    assert staged_lib.optimised.with_suffix(kernels.REQUEUED_SUFFIX).exists()

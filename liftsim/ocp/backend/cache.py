@@ -108,7 +108,8 @@ def clear(folder: Path | None = None) -> CacheContents:
                     shutil.rmtree(path, ignore_errors=True)
                 elif path.name.startswith(".urdf-") and path.suffix == ".tmp":
                     path.unlink()  # a render written aside by a process that died
-                elif (_kind(path.name) is not None or path.suffix == ".lock"
+                elif (_kind(path.name) is not None
+                      or path.suffix in (".lock", kernels.REQUEUED_SUFFIX)
                       or path.name == toolchain.WORKER_LOG):
                     path.unlink()
     return before

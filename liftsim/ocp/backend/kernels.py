@@ -185,6 +185,10 @@ def _digest(*parts: str) -> str:
     return digest.hexdigest()[:32]
 
 
+#: Beside a library whose optimised build was queued after the fact (:func:`_queue_missing`).
+REQUEUED_SUFFIX = ".requeued"
+
+
 @dataclass(frozen=True)
 class _Upgrade:
     """The optimised library a fast build queues for the background process.
@@ -395,6 +399,8 @@ def _load_or_build(names: Sequence[str], candidates: Sequence[tuple[Path, Sequen
                 stale.add(path)
                 continue
             if upgrade is not None and path != upgrade.path:
+                if not upgrade.path.exists():
+                    _queue_missing(upgrade, members, compiler)
                 _resume_upgrades(path.parent)
             return functions, path
     path, flags = candidates[-1]
@@ -476,13 +482,42 @@ def _generate(members: Sequence[ca.Function], folder: Path) -> list[str]:
 
 def _queue(upgrade: _Upgrade, sources_from: Path, sources: Sequence[str],
            compiler: Compiler) -> None:
-    """Queue ``upgrade`` and start the background process; a failure only costs the -O1."""
+    """Queue ``upgrade`` and start the background process; a failure only costs the -O1.
+
+    The marker beside it says it was queued once (:func:`_queue_missing`).
+    """
     folder = upgrade.path.parent
     try:
+        upgrade.path.with_suffix(REQUEUED_SUFFIX).touch()
         toolchain.queue_upgrade(folder, sources_from, sources, upgrade.path.name,
                                 compiler.command, upgrade.flags, upgrade.link)
         _start_worker(folder)
     except (OSError, subprocess.SubprocessError) as exc:
+        log.info("could not queue %s for the background build: %s", upgrade.path.name, exc)
+
+
+def _queue_missing(upgrade: _Upgrade, members: Callable[[], Sequence[ca.Function]],
+                   compiler: Compiler) -> None:
+    """Queue the optimised build of a library only its fast build is cached for.
+
+    A process that builds at one level only (``LIFTSIM_CFLAGS=-O0``, as the test
+    suite does) queues no upgrade, and every later process then loaded that
+    build, at about half the speed per iteration, for as long as the cache held
+    it. The C is generated again here (the SX functions' cost, once per library)
+    and left to the background process. The marker :func:`_queue` leaves makes
+    that happen once: an optimised build that then fails is not tried again by
+    every process.
+    """
+    folder = upgrade.path.parent
+    marker = upgrade.path.with_suffix(REQUEUED_SUFFIX)
+    if marker.exists() or any(job.name.endswith("-" + upgrade.path.name)
+                              for job in toolchain.queued(folder)):
+        return
+    try:
+        with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:
+            sources = _generate(list(members()), Path(tmp))
+            _queue(upgrade, Path(tmp), sources, compiler)
+    except (OSError, RuntimeError) as exc:
         log.info("could not queue %s for the background build: %s", upgrade.path.name, exc)
 
 
