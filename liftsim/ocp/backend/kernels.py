@@ -510,8 +510,7 @@ def _queue_missing(upgrade: _Upgrade, members: Callable[[], Sequence[ca.Function
     """
     folder = upgrade.path.parent
     marker = upgrade.path.with_suffix(REQUEUED_SUFFIX)
-    if marker.exists() or any(job.name.endswith("-" + upgrade.path.name)
-                              for job in toolchain.queued(folder)):
+    if marker.exists() or toolchain.is_queued(folder, upgrade.path.name):
         return
     try:
         with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as tmp:

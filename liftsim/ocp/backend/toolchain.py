@@ -266,7 +266,7 @@ def queue_upgrade(folder: Path, sources_from: Path, sources: Sequence[str], targ
     Returns:
         The job's folder, or None when one for ``target`` is queued already.
     """
-    if any(job.name.endswith("-" + target) for job in queued(folder)):
+    if is_queued(folder, target):
         return None
     staging = Path(tempfile.mkdtemp(dir=folder, prefix=".build-"))
     try:
@@ -290,6 +290,11 @@ def queued(folder: Path) -> list[Path]:
                       if (p / "job.json").is_file())
     except OSError:
         return []
+
+
+def is_queued(folder: Path, target: str) -> bool:
+    """Whether a job that builds library ``target`` (a file name) is queued in ``folder``."""
+    return any(job.name.endswith("-" + target) for job in queued(folder))
 
 
 def worker_running(folder: Path) -> bool:

@@ -88,7 +88,7 @@ class SolvedStage:
     def violation(self, params: np.ndarray, w: np.ndarray | None = None) -> float:
         """The largest violation of the stage's bounds and rows at w (default: its answer)."""
         w = self.w if w is None else np.clip(w, self.lbx, self.ubx)
-        return _violation(self.problem, w, params, self.lbx, self.ubx, self.lbg, self.ubg)
+        return largest_violation(self.problem, w, params, self.lbx, self.ubx, self.lbg, self.ubg)
 
     @property
     def ipopt_may_help(self) -> bool:
@@ -288,7 +288,8 @@ class StageRunner:
             self._measured(problem, elapsed, iterations(raw))
         status, message = status_of(raw, options.max_iterations)
         w = np.array(sol["x"]).ravel()
-        if status == "success" and _violation(problem, w, self.params, lbx, ubx, lbg, ubg) > 1e-5:
+        if (status == "success"
+                and largest_violation(problem, w, self.params, lbx, ubx, lbg, ubg) > 1e-5):
             status, message = "solver_error", message + " (but constraints violated)"
         stats = StageStats(name=name, return_status=message, status=status,
                            iterations=iterations(raw), solve_time_s=elapsed,
@@ -304,8 +305,10 @@ class StageRunner:
                      flag=raw["fatrop"].get("return_flag") if "fatrop" in raw else None)
 
 
-def _violation(problem: StageProblem, w: np.ndarray, params: np.ndarray, lbx: np.ndarray,
-               ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> float:
+def largest_violation(problem: StageProblem, w: np.ndarray, params: np.ndarray,
+                      lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray
+                      ) -> float:
+    """The largest violation of the variable bounds and the rows' bounds at ``w``."""
     g = np.array(problem.constraint_function(w, params)).ravel()
     return float(max(0.0, np.max(lbg - g), np.max(g - ubg), np.max(lbx - w), np.max(w - ubx)))
 

@@ -21,7 +21,7 @@ from liftsim.ocp.formulation import schedule as sched
 from liftsim.ocp.formulation.preflight import points_at_rest
 from liftsim.ocp.formulation.problem import StageProblem
 from liftsim.ocp.strategy import atlas
-from liftsim.ocp.strategy.stages import StageRunner
+from liftsim.ocp.strategy.stages import StageRunner, largest_violation
 from liftsim.subject import Subject
 from liftsim.task import Task
 
@@ -76,27 +76,27 @@ def nearest_lifts(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarr
     return atlas.nearest(found, atlas.table_kind(task.table), count)
 
 
-def start_violation(run: StageRunner, problem: StageProblem,
-                    bounds: tuple[np.ndarray, np.ndarray], lift: Motion) -> float:
+def start_violation(run: StageRunner, problem: StageProblem, bounds: tuple[np.ndarray, ...],
+                    lift: Motion) -> float:
     """The largest violation of the start from ``lift`` of every rule but strength.
 
     Args:
         run: the solve's stage runner (task, end postures, parameters)
         problem: the task's problem in the mode form
-        bounds: the rows' bounds without a mode schedule (the if-then rules'
-            rows free), with strength's rows free too
+        bounds: ``(lbx, ubx, lbg, ubg)``: the variable bounds, and the rows'
+            bounds without a mode schedule (the if-then rules' rows free), with
+            strength's rows free too
         lift: the known motion
 
     Returns:
-        The violation, in its rule's unit (m for the layout). An if-then rule is
+        The violation, in its rule's unit (m for the layout). The start is put
+        within the variable bounds first, as a solve does. An if-then rule is
         violated by as much as its best alternative falls short, which is what
         the schedule read off this start would enforce.
     """
+    lbx, ubx = bounds[:2]
     w = problem.pack(*motion_of(lift, run), run.params)
-    lbx, ubx = problem.variable_bounds(run.limits, run.q0, run.q1, run.use)
-    g = np.array(problem.constraint_function(np.clip(w, lbx, ubx), run.params)).ravel()
-    lbg, ubg = bounds
-    worst = float(max(0.0, np.max(lbg - g), np.max(g - ubg)))
+    worst = largest_violation(problem, np.clip(w, lbx, ubx), run.params, *bounds)
     for values in sched.alternatives(problem, w, run.params).values():
         worst = max(worst, float(-values.max(axis=0).min()))
     return worst
@@ -121,9 +121,10 @@ def ranked(run: StageRunner, problem: StageProblem,
     """
     if not candidates:
         return []
+    lbx, ubx = problem.variable_bounds(run.limits, run.q0, run.q1, run.use)
     lbg, ubg = problem.bounds(run.subject, None)
     strength = problem.group_slices().get("kinetic.strength", np.array([], dtype=int))
     lbg[strength], ubg[strength] = -np.inf, np.inf
-    scored = [(lift, d, start_violation(run, problem, (lbg, ubg), lift))
+    scored = [(lift, d, start_violation(run, problem, (lbx, ubx, lbg, ubg), lift))
               for lift, d in candidates]
     return sorted(scored, key=lambda item: item[1] + START_VIOLATION_WEIGHT * item[2])
