@@ -167,6 +167,54 @@ def test_a_lift_too_fast_to_keep_balance_is_infeasible_by_the_balance_rule(durat
     assert max(others.values()) <= 1e-6, others
 
 
+@pytest.mark.parametrize(("limit", "reserved"), [(10.0, 4.0), (2.0, 0.0), (None, None)])
+def test_the_search_leaves_the_diagnosis_its_share_of_the_time_limit(monkeypatch, limit,
+                                                                     reserved):
+    """A task no start solves still gets its blocking rule named in time (issue 19)."""
+    import time
+
+    from liftsim.ocp.strategy import solve as solve_module
+    from liftsim.scenario import load_scenario
+
+    seen = {}
+    search = solve_module._search
+
+    def spy(run, *args):
+        seen["left"] = None if run.deadline is None else run.deadline - time.perf_counter()
+        seen["run"] = run
+        return search(run, *args)
+
+    monkeypatch.setattr(solve_module, "_search", spy)
+    sc = load_scenario("paper_lift")
+    t0 = time.perf_counter()
+    sol = solve_module.solve(sc.subject, sc.task, replace(sc.options, intervals=12,
+                                                         time_limit=limit))
+    assert sol.success, sol.summary()
+    if limit is None:
+        assert seen["left"] is None and seen["run"].deadline is None
+        return
+    # The search's deadline is the reserve earlier than the solve's (a 2 s limit
+    # is too short to split); the solve's holds again after the search.
+    assert limit - reserved - 1.0 < seen["left"] <= limit - reserved
+    assert seen["run"].deadline == pytest.approx(t0 + limit, abs=1.0)
+
+
+def test_a_task_whose_diagnosis_finds_nothing_says_what_was_tried(monkeypatch):
+    from liftsim.ocp.strategy import solve as solve_module
+    from liftsim.scenario import load_scenario
+
+    # Every start (the diagnosis's included) gets one iteration: nothing solves.
+    monkeypatch.setattr(solve_module, "warm_iteration_budget", lambda intervals: 1)
+    monkeypatch.setattr(solve_module, "MORE_BUDGETS", 0)
+    sc = load_scenario("paper_lift")
+    options = replace(sc.options, intervals=12, coarse_intervals=0, max_iterations=1)
+    sol = solve_module.solve(sc.subject, sc.task, options)
+    assert not sol.success
+    assert sol.stages[-1].name == "unsolved"
+    assert "nor did it solve without balance.stability" in sol.message, sol.message
+    assert "kinetic.strength" in sol.message
+
+
 def _paper_runner():
     """The paper lift's dynamics and a stage runner at its defaults."""
     from liftsim.body.dynamics import dynamics_for

@@ -84,6 +84,14 @@ BLOCKING_FAMILIES: tuple[tuple[str, ...], ...] = (
     ("layout.box_head", "layout.box_trunk", "layout.box_thigh", "layout.box_shin"),
     ("other.cg_behind", "other.cg_above"),
 )
+#: Share of ``options.time_limit`` kept for the diagnosis. Across the population
+#: benchmark (10 s limit, 200 draws) every solved lift was solved within 4.4 s of
+#: its solve call, while 6 of the 18 that stopped at the limit had found the
+#: blocking rule (balance) and were cut while trying the whole task from there.
+DIAGNOSIS_SHARE = 0.4
+#: Below this reserve [s] the search keeps the whole time limit: a diagnosis
+#: stage from an atlas lift takes 0.3-1 s, and one restoration as much again.
+MIN_DIAGNOSIS_TIME = 1.0
 #: Single families tried before a failed solve gives up naming the blocking rule;
 #: then balance and the body outline together (:data:`JOINT_FAMILY`).
 DIAGNOSIS_TRIES = 2
@@ -402,7 +410,10 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
 
     ``t_build``: the ``time.perf_counter()`` at which this solve's set-up began;
     ``use_atlas``: whether to try the atlas's lifts (not on the coarse pass, which
-    runs when they failed).
+    runs when they failed). With ``options.time_limit``, the search for a
+    solution ends :data:`DIAGNOSIS_SHARE` of it before the limit (when that is
+    at least :data:`MIN_DIAGNOSIS_TIME`), so that a task no start solves still
+    gets its blocking rule named in time.
     """
     values = parameter_values(subject, task, options, dynamics, q0, q1)
     check_body_clearance(options, task, dynamics, values, q0, q1)
@@ -414,13 +425,44 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
         via = _Motion(*through(q0, way_out[0], q1, task.duration, options.intervals))
     build_time = _time.perf_counter() - t_build
 
+    search_end = None
+    if use_atlas and run.deadline is not None:
+        reserve = DIAGNOSIS_SHARE * options.time_limit
+        search_end = run.deadline - reserve if reserve >= MIN_DIAGNOSIS_TIME else None
+    with run.until(search_end):
+        result, origin, final = _search(run, dynamics, initial_guess, via, cold_fallback,
+                                        use_atlas, compare_atlas)
+    if final or result.success or not use_atlas:
+        return _solution(run, result, dynamics, origin, build_time)
+    if not run.out_of_time():
+        result, found = _diagnose(run, dynamics, result, via)
+        if found is not None:
+            result, origin = _adopt(None, origin, result, found)
+    if not result.success and run.out_of_time() and result.stats.name not in (
+            "time-limit", "diagnosis", "unsolved"):
+        result = run.stop(result, "time limit reached: no start solved the task in time, and "
+                                  "the rule that blocks it was not found")
+    return _solution(run, result, dynamics, origin, build_time)
+
+
+def _search(run: StageRunner, dynamics: Dynamics, initial_guess: Solution | str | None,
+            via: _Motion | None, cold_fallback: bool, use_atlas: bool, compare_atlas: bool
+            ) -> tuple[SolvedStage, dict | None, bool]:
+    """The starts of the module docstring in turn, until one solves the task.
+
+    Returns:
+        The answer (a failed stage if none solved), what the solution records
+        about its start, and whether it is final (a failed ``initial_guess``
+        without ``cold_fallback``: no other start is wanted).
+    """
+    subject, task, options = run.subject, run.task, run.options
     result, origin = None, None
     if isinstance(initial_guess, Solution):
         origin = {"from": "solution", "name": initial_guess.name}
         result = _warm_stages(run, dynamics, initial_guess)
         origin["used"] = result.success
         if not (result.success or cold_fallback):
-            return _solution(run, result, dynamics, origin, build_time)
+            return result, origin, True
         if compare_atlas and result.success and (initial_guess.task != task
                                                  or initial_guess.subject != subject):
             # A neighbour's optimum can lead to another local optimum than the atlas's
@@ -466,14 +508,7 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
         # Only on the coarse grid (IPOPT costs 5-10 fatrop iterations per iteration);
         # on the fine grid a failed solve goes on to find the blocking rule instead.
         result = run.ipopt_retry(result, IPOPT_BUDGET)
-    if not result.success and use_atlas and not run.out_of_time():
-        result, found = _diagnose(run, dynamics, result, via)
-        if found is not None:
-            result, origin = _adopt(None, origin, result, found)
-    if not result.success and use_atlas and run.out_of_time() and result.stats.name != "time-limit":
-        result = run.stop(result, "time limit reached: no start solved the task in time, and "
-                                  "the rule that blocks it was not found")
-    return _solution(run, result, dynamics, origin, build_time)
+    return result, origin, False
 
 
 def _suspects(run: StageRunner, failed: SolvedStage) -> list[tuple[str, ...]]:
@@ -501,21 +536,30 @@ def _diagnose(run: StageRunner, dynamics: Dynamics, failed: SolvedStage,
     """Which rule blocks a task no start could solve: the answer without it, marked infeasible.
 
     Each suspect family of rules (:func:`_suspects`) is left out in
-    turn, from the nearest atlas lift (else the motion through the way out from
+    turn, from the best ranked atlas start (else the motion through the way out from
     under the table, ``via``). The first that lets the lift solve is the
     answer: the returned stage holds that motion, with the task's full bounds,
     so the solution's violations (and ``blocking``) show which rule it breaks
     and by how much, unless the whole task then solves from that motion
-    (:func:`_restored`). If none does, the failed stage is returned as it was.
-    The second value is the start record of a restored solution, else None.
+    (:func:`_restored`). If none does, the failed stage is returned with a
+    message that names the families tried (an ``unsolved`` entry in the
+    statistics); as it was when the time ran out first. The second value is
+    the start record of a restored solution, else None.
     """
-    guesses = starts.nearest_lifts(run.subject, run.task, dynamics, run.q0, run.q1, 1)
-    if via is None and not guesses:
+    candidates = starts.nearest_lifts(run.subject, run.task, dynamics, run.q0, run.q1,
+                                      starts.SCREENED_STARTS)
+    if via is None and not candidates:
         return failed, None
-    lift = guesses[0][0] if guesses else via
+    # The best ranked start, as the search's first: the nearest by distance failed
+    # without balance on lifts that then solved from the ranked one (d116).
+    problem = run.problem(dynamics, _structure(run.options, run.task, run.subject, "modes"))
+    best = starts.ranked(run, problem, candidates)
+    lift = best[0][0] if best else via
+    tried = []
     for family in _suspects(run, failed):
         if run.out_of_time():
-            break
+            return failed, None
+        tried.append(" and ".join(family))
         stage = _warm_stages(run, dynamics, lift, relax=family)
         if not stage.success:
             continue
@@ -538,7 +582,11 @@ def _diagnose(run: StageRunner, dynamics: Dynamics, failed: SolvedStage,
                         build_time_s=0.0)
         run.stats.append(stats)
         return replace(full, stats=stats), None
-    return failed, None
+    if not tried:
+        return failed, None
+    return run.give_up(failed, "no start solved the task, nor did it solve without "
+                               + "; nor without ".join(tried) + ". The last stage ended: "
+                               + failed.stats.return_status), None
 
 
 def _restored(run: StageRunner, dynamics: Dynamics, relaxed: SolvedStage) -> SolvedStage | None:

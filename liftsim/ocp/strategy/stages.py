@@ -9,6 +9,8 @@ the answer itself, and records a :class:`~liftsim.solution.StageStats`.
 from __future__ import annotations
 
 import time as _time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import casadi as ca
@@ -175,6 +177,17 @@ class StageRunner:
         self.stats.append(stats)
         return replace(after, stats=stats)
 
+    def give_up(self, after: SolvedStage, reason: str) -> SolvedStage:
+        """``after`` as the solve's failed result, with ``reason`` as its message.
+
+        Its status stays the last stage's; an ``unsolved`` entry in the
+        statistics says what was tried.
+        """
+        stats = replace(after.stats, name="unsolved", return_status=reason, iterations=0,
+                        solve_time_s=0.0, build_time_s=0.0)
+        self.stats.append(stats)
+        return replace(after, stats=stats)
+
     def _within_deadline(self, problem: StageProblem, budget: int | None) -> int | None:
         """The stage's iteration budget, cut so that fatrop stops near the deadline.
 
@@ -196,8 +209,25 @@ class StageRunner:
             self._per_iteration[problem.n] = seconds / count
 
     def out_of_time(self) -> bool:
-        """Whether the solve's time limit has passed."""
+        """Whether the solve's time limit (or the current phase's, :meth:`until`) has passed."""
         return self.deadline is not None and _time.perf_counter() > self.deadline
+
+    @contextmanager
+    def until(self, deadline: float | None) -> Iterator[None]:
+        """Stages run inside the block end by ``deadline`` (a ``time.perf_counter()``).
+
+        A phase of the solve that must leave time for the next one (the search
+        for a solution leaves some for the diagnosis). The solve's own deadline
+        holds again after the block; a ``deadline`` of None or later than it
+        changes nothing.
+        """
+        saved = self.deadline
+        if deadline is not None and (saved is None or deadline < saved):
+            self.deadline = deadline
+        try:
+            yield
+        finally:
+            self.deadline = saved
 
     def run(self, name: str, problem: StageProblem, w0: np.ndarray, schedule: dict | None,
             warm: tuple[np.ndarray, np.ndarray] | bool = False, solver: str | None = None,
