@@ -137,9 +137,10 @@ def test_an_unknown_guess_name_is_refused():
 
 def test_warm_stages_stop_at_their_budget_and_the_next_start_is_tried(monkeypatch):
     from liftsim.ocp.strategy import solve as solve_module
+    from liftsim.ocp.strategy import warm
     from liftsim.scenario import load_scenario
 
-    monkeypatch.setattr(solve_module, "warm_iteration_budget", lambda intervals: 2)
+    monkeypatch.setattr(warm, "warm_iteration_budget", lambda intervals: 2)
     sc = load_scenario("paper_lift")
     sol = solve_module.solve(sc.subject, sc.task, replace(sc.options, intervals=12))
     warm = [s for s in sol.stages if s.name == "warm"]
@@ -201,11 +202,12 @@ def test_the_search_leaves_the_diagnosis_its_share_of_the_time_limit(monkeypatch
 
 def test_a_task_whose_diagnosis_finds_nothing_says_what_was_tried(monkeypatch):
     from liftsim.ocp.strategy import solve as solve_module
+    from liftsim.ocp.strategy import warm
     from liftsim.scenario import load_scenario
 
     # Every start (the diagnosis's included) gets one iteration: nothing solves.
-    monkeypatch.setattr(solve_module, "warm_iteration_budget", lambda intervals: 1)
-    monkeypatch.setattr(solve_module, "MORE_BUDGETS", 0)
+    monkeypatch.setattr(warm, "warm_iteration_budget", lambda intervals: 1)
+    monkeypatch.setattr(warm, "MORE_BUDGETS", 0)
     sc = load_scenario("paper_lift")
     options = replace(sc.options, intervals=12, coarse_intervals=0, max_iterations=1)
     sol = solve_module.solve(sc.subject, sc.task, options)
@@ -237,14 +239,14 @@ def test_starts_that_cut_the_table_rank_behind_a_farther_one_that_does_not(paper
     """The ranking of atlas starts: distance plus 100 x the start's violation (issue 19)."""
     from liftsim.ocp.formulation.motion import minimum_jerk
     from liftsim.ocp.strategy import starts
-    from liftsim.ocp.strategy.solve import _structure
+    from liftsim.ocp.strategy.warm import structure_for
 
     dynamics, run = _paper_runner()
     s = paper_solution
     solved = atlas.AtlasLift("solved", {}, "open", s.time, s.q, s.qd, s.qdd, s.jerk)
     time, q, qd, qdd, jerk = minimum_jerk(run.q0, run.q1, run.task.duration, 50)
     straight = atlas.AtlasLift("straight", {}, "open", time, q, qd, qdd, jerk)
-    problem = run.problem(dynamics, _structure(run.options, run.task, run.subject, "modes"))
+    problem = run.problem(dynamics, structure_for(run.options, run.task, run.subject, "modes"))
     ranked = starts.ranked(run, problem, [(straight, 2.0), (solved, 2.5)])
     by_name = {lift.name: (d, v) for lift, d, v in ranked}
     # The solved motion breaks no rule; the straight one goes through the table's slab.
@@ -257,12 +259,12 @@ def test_starts_that_cut_the_table_rank_behind_a_farther_one_that_does_not(paper
 
 def test_the_atlas_starts_tried_are_the_best_ranked_of_the_nearest(paper_solution):
     from liftsim.ocp.strategy import starts
-    from liftsim.ocp.strategy.solve import _structure
+    from liftsim.ocp.strategy.warm import structure_for
 
     dynamics, run = _paper_runner()
     nearest = starts.nearest_lifts(run.subject, run.task, dynamics, run.q0, run.q1,
                                    starts.SCREENED_STARTS)
-    problem = run.problem(dynamics, _structure(run.options, run.task, run.subject, "modes"))
+    problem = run.problem(dynamics, structure_for(run.options, run.task, run.subject, "modes"))
     ranked = starts.ranked(run, problem, nearest)
     assert sorted(lift.name for lift, _, _ in ranked) == sorted(lift.name for lift, _ in nearest)
     assert all(v >= 0 for _, _, v in ranked)

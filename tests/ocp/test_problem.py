@@ -100,7 +100,7 @@ def test_the_jerk_change_term_pays_the_same_for_one_motion_on_any_grid():
     from liftsim.ocp.formulation.motion import minimum_jerk
     from liftsim.ocp.formulation.parameters import parameter_vector
     from liftsim.ocp.formulation.preflight import parameter_values
-    from liftsim.ocp.strategy.solve import _structure
+    from liftsim.ocp.strategy.warm import structure_for
     from liftsim.options import Options
     from liftsim.scenario import load_scenario
 
@@ -114,7 +114,7 @@ def test_the_jerk_change_term_pays_the_same_for_one_motion_on_any_grid():
             options = Options(intervals=n, jerk_weight=0.0, jerk_change_weight=weight)
             values[weight] = parameter_vector(parameter_values(sc.subject, sc.task, options,
                                                                dynamics, q0, q1))
-        problem = StageProblem(dynamics, _structure(Options(intervals=n), sc.task, sc.subject,
+        problem = StageProblem(dynamics, structure_for(Options(intervals=n), sc.task, sc.subject,
                                                     "modes"))
         _, q, qd, qdd, jerk = minimum_jerk(q0, q1, sc.task.duration, n)
         w = problem.pack(q, qd, qdd, jerk, values[0.0])

@@ -1,10 +1,14 @@
 """How a lift's optimal-control problem is solved: starts, stages, fallbacks.
 
 Modules: :mod:`~liftsim.ocp.strategy.solve` (validation, the order of the
-starts, the diagnosis), :mod:`~liftsim.ocp.strategy.stages` (one solve's stages
-and fallbacks), :mod:`~liftsim.ocp.strategy.settings` (solver options and
-return codes), :mod:`~liftsim.ocp.strategy.iterations` (per-iteration
-progress), :mod:`~liftsim.ocp.strategy.atlas` (solved lifts to start from,
+starts, the time split), :mod:`~liftsim.ocp.strategy.warm` and
+:mod:`~liftsim.ocp.strategy.cold` (the stages from a known motion and from a
+minimum-jerk one), :mod:`~liftsim.ocp.strategy.diagnosis` (the rule that
+blocks a task), :mod:`~liftsim.ocp.strategy.starts` (atlas starts, ranked),
+:mod:`~liftsim.ocp.strategy.stages` (one solve's stages and fallbacks),
+:mod:`~liftsim.ocp.strategy.settings` (solver options and return codes),
+:mod:`~liftsim.ocp.strategy.iterations` (per-iteration progress),
+:mod:`~liftsim.ocp.strategy.atlas` (solved lifts to start from,
 ``atlas.json``), :mod:`~liftsim.ocp.strategy.waypoints` (the way out from under
 a table) and :mod:`~liftsim.ocp.strategy.assemble` (the Solution).
 

@@ -25,9 +25,13 @@ tried until one succeeds:
 * when none succeeds, the diagnosis: rule families left out in turn until the
   lift solves, which names the rule that blocks it (status ``infeasible``).
 
-Each warm stage has an iteration budget (:func:`warm_iteration_budget`), each
-cold one :func:`cold_iteration_budget`; the solve checks ``options.time_limit``
-after every stage.
+The stages live in :mod:`~liftsim.ocp.strategy.warm` (from a known motion),
+:mod:`~liftsim.ocp.strategy.cold` (from a minimum-jerk motion) and
+:mod:`~liftsim.ocp.strategy.diagnosis`. Each warm stage has an iteration budget
+(:func:`~liftsim.ocp.strategy.warm.warm_iteration_budget`), each cold one
+:func:`~liftsim.ocp.strategy.cold.cold_iteration_budget`; the solve checks
+``options.time_limit`` after every stage, and with a limit the search for a
+solution leaves :data:`DIAGNOSIS_SHARE` of it to the diagnosis.
 
 Every stage runs with ``options.solver`` (fatrop by default); on the coarse
 grid a stage fatrop fails is solved again by IPOPT (``<stage>-ipopt``)
@@ -38,52 +42,37 @@ any of this (:mod:`liftsim.ocp.formulation.preflight`).
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
 from liftsim._validation import check_instance
 from liftsim.body.dynamics import Dynamics, dynamics_for
-from liftsim.body.model import POINT_INDEX, model_for
+from liftsim.body.model import model_for
 from liftsim.body.posture import end_postures
 from liftsim.errors import InputError
-from liftsim.ocp.formulation import schedule as sched
-from liftsim.ocp.formulation.motion import minimum_jerk
 from liftsim.ocp.formulation.multipliers import sensitivity
 from liftsim.ocp.formulation.parameters import parameter_vector, unpack_params
 from liftsim.ocp.formulation.preflight import (
     check_body_clearance,
     check_static_strength,
     parameter_values,
-    points_at_rest,
 )
-from liftsim.ocp.formulation.rules import Structure
-from liftsim.ocp.strategy import atlas, starts
+from liftsim.ocp.strategy import starts
 from liftsim.ocp.strategy.assemble import assemble
+from liftsim.ocp.strategy.cold import cold_stages
+from liftsim.ocp.strategy.diagnosis import diagnose
 from liftsim.ocp.strategy.stages import Progress, SolvedStage, StageRunner, WarmStart, violations
+from liftsim.ocp.strategy.warm import StartMotion, structure_for, warm_stages
 from liftsim.ocp.strategy.waypoints import check_exit, through
 from liftsim.options import Options
 from liftsim.solution import Solution
 from liftsim.subject import Subject
 from liftsim.task import Task, check_layout
 
-#: Re-solves of a warm start while samples switch alternative.
-MAX_SWITCH_ROUNDS = 2
-#: A switch round that lowers the objective by less than this share ends the rounds.
-SWITCH_GAIN = 2e-3
 #: Iterations of the last resort, IPOPT on the stage fatrop failed: 60-85 ms each,
 #: and the runs that failed went on to "infeasible" after 250-990.
 IPOPT_BUDGET = 150
-#: How many more budgets a warm stage that is still converging may take (:func:`_continued`).
-MORE_BUDGETS = 2
-#: Families of rules that can make a task infeasible, each left out in turn to
-#: find the one that blocks it (:func:`_diagnose`).
-BLOCKING_FAMILIES: tuple[tuple[str, ...], ...] = (
-    ("balance.stability",), ("kinetic.strength",), ("layout.box_table",),
-    ("layout.box_knee",),
-    ("layout.box_head", "layout.box_trunk", "layout.box_thigh", "layout.box_shin"),
-    ("other.cg_behind", "other.cg_above"),
-)
 #: Share of ``options.time_limit`` kept for the diagnosis. Across the population
 #: benchmark (10 s limit, 200 draws) every solved lift was solved within 4.4 s of
 #: its solve call, while 6 of the 18 that stopped at the limit had found the
@@ -92,20 +81,6 @@ DIAGNOSIS_SHARE = 0.4
 #: Below this reserve [s] the search keeps the whole time limit: a diagnosis
 #: stage from an atlas lift takes 0.3-1 s, and one restoration as much again.
 MIN_DIAGNOSIS_TIME = 1.0
-#: Single families tried before a failed solve gives up naming the blocking rule;
-#: then balance and the body outline together (:data:`JOINT_FAMILY`).
-DIAGNOSIS_TRIES = 2
-#: Balance and the body outline left out together: a box that must pass close in
-#: front of the legs can need both (a 7.7 kg box from under a 1.28 m table in
-#: 1.7 s solved without both and with either, never with both on).
-JOINT_FAMILY = ("balance.stability", "layout.box_head", "layout.box_trunk",
-                "layout.box_thigh", "layout.box_shin")
-#: What a row's violation is measured in, by group.
-UNITS = {"balance.stability": "moment about the foot's edge / (m g H)",
-         "kinetic.strength": "moment / strength - 1",
-         "layout.box_table": "m", "layout.box_knee": "m", "layout.box_head": "m",
-         "layout.box_trunk": "m", "layout.box_thigh": "m", "layout.box_shin": "m",
-         "other.cg_behind": "m", "other.cg_above": "m"}
 #: ``initial_guess`` that asks for the nearest lifts of :mod:`liftsim.ocp.strategy.atlas` (the
 #: default without a guess; kept as a name for scripts that ask for it).
 ATLAS = "atlas"
@@ -127,113 +102,6 @@ def _check_arguments(subject: object, task: object, options: object, progress: o
         check_instance("initial_guess", initial_guess, Solution,
                        f'a liftsim.Solution, "{ATLAS}" or None')
     check_layout(task, subject.height)
-
-
-@dataclass(frozen=True)
-class _Motion:
-    """A start motion of the solve's own (node times, states and interval jerks)."""
-
-    time: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    jerk: np.ndarray
-
-
-def _structure(options: Options, task: Task, subject: Subject, form: str,
-               constraints=None) -> Structure:
-    return Structure(options.intervals, options.samples_between_nodes,
-                     constraints or options.constraints, task.table is not None,
-                     bool(task.table and task.table.open_below),
-                     strength_model=subject.strength_model, criterion=options.criterion,
-                     layout_form=form)
-
-
-def warm_iteration_budget(intervals: int) -> int:
-    """Iterations a warm stage gets (from a neighbour's or an atlas lift's motion).
-
-    Warm stages that converged took 12-80 iterations (atlas starts across the
-    population benchmark, N = 15-100); the ones that ran longer sat in fatrop's
-    restoration phase and failed after up to 1000 (15 s), where the next
-    candidate start converged. So a stage that has not converged by this budget
-    gives way to the next start.
-    """
-    return max(120, 2 * intervals)
-
-
-def _warm_stages(run: StageRunner, dynamics: Dynamics,
-                 guess: Solution | atlas.AtlasLift | _Motion, relax: tuple[str, ...] = (),
-                 name: str = "warm") -> SolvedStage:
-    """Start from a known motion (a neighbouring solution, an atlas lift).
-
-    With the guess's own decision vector and multipliers (same problem shape):
-    that problem, warm, by IPOPT, which takes multipliers. Otherwise the mode
-    form with the schedule read off the guess's motion (stretched to this lift
-    time and bent to this task's end postures), then switch rounds until no
-    sample needs one. Every stage has :func:`warm_iteration_budget`; a fatrop
-    failure is left to the caller, who has other starts to try first. ``relax``:
-    constraint groups left out (:meth:`StageRunner.run`), with no switch rounds.
-    ``name``: the first stage's name in the statistics, without ``relax``.
-    """
-    o, t, s = run.options, run.task, run.subject
-    budget = warm_iteration_budget(o.intervals)
-    previous = getattr(guess, "_warm_start", None)
-    if previous is not None:
-        problem = run.problem(dynamics, previous.structure)
-        same = (previous.structure == _structure(o, t, s, previous.structure.layout_form)
-                and guess.time[-1] == t.duration)
-        if same and previous.w.size == problem.nw:
-            return run.run("warm", problem, previous.w, previous.schedule,
-                           warm=(previous.lam_g, previous.lam_x), solver="ipopt",
-                           fallback=False, max_iterations=budget)
-    problem = run.problem(dynamics, _structure(o, t, s, "modes"))
-    w = problem.pack(*starts.motion_of(guess, run), run.params)
-    schedule = sched.from_values(sched.alternatives(problem, w, run.params))
-    name = name if not relax else "without-" + "+".join(relax)
-    stage = run.run(name, problem, w, schedule, warm=True, fallback=False,
-                    max_iterations=budget, relax=relax)
-    stage = _continued(run, stage, budget, relax)
-    for k in range(0 if relax else MAX_SWITCH_ROUNDS):
-        if not stage.success or run.out_of_time():
-            break
-        values = sched.alternatives(problem, stage.w, run.params)
-        schedule, count = sched.switches(stage.schedule, values,
-                                         sched.multipliers(problem, stage.lam_g))
-        if count == 0:
-            break
-        nxt = run.run(f"switch{k + 1}", problem, stage.w, schedule, warm=True,
-                      fallback=False, max_iterations=budget)
-        if not nxt.success or nxt.stats.objective >= stage.stats.objective:
-            break
-        gain = 1.0 - nxt.stats.objective / stage.stats.objective
-        stage = nxt
-        if gain < SWITCH_GAIN:
-            break
-    return stage
-
-
-def _continued(run: StageRunner, stage: SolvedStage, budget: int,
-               relax: tuple[str, ...]) -> SolvedStage:
-    """A warm stage that ran out of budget while still closing in, continued where it stopped.
-
-    Across the population benchmark, most warm stages that hit the budget were
-    stuck (fatrop's line search failed, or it sat in restoration) and the next
-    start did better. But some ended with fatrop's plain iteration-limit flag and
-    their violation 2-40x smaller than at their start, and converged within one
-    or two more budgets (d005: 0.28 -> 0.0072 -> 1.2e-5 -> solved at 275
-    iterations; d038: 0.064 -> 0.035 -> solved at 220), where no other start
-    solved the task. Each further budget needs the violation to have fallen in
-    the last one.
-    """
-    before = stage.violation(run.params, stage.start[0])
-    for _ in range(MORE_BUDGETS):
-        after = stage.violation(run.params)
-        if not stage.still_converging or after >= before or run.out_of_time():
-            break
-        stage = run.run(f"{stage.stats.name}-more", stage.problem, stage.w, stage.schedule,
-                        warm=True, fallback=False, max_iterations=budget, relax=relax)
-        before = after
-    return stage
 
 
 def _coarse_guess(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
@@ -279,77 +147,17 @@ def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
         return stage, origin
     candidates = starts.nearest_lifts(s, t, dynamics, run.q0, run.q1,
                                       max(count, starts.SCREENED_STARTS))
-    problem = run.problem(dynamics, _structure(run.options, t, s, "modes"))
+    problem = run.problem(dynamics, structure_for(run.options, t, s, "modes"))
     for lift, dist, excess in starts.ranked(run, problem, candidates)[:count]:
         if run.out_of_time():
             break
-        stage = _warm_stages(run, dynamics, lift)
+        stage = warm_stages(run, dynamics, lift)
         origin["tried"].append(lift.name)
         origin.update(name=lift.name, distance=round(dist, 3), used=stage.success,
                       start_violation=round(excess, 4))
         if stage.success:
             break
     return stage, origin
-
-
-def _box_in_front_of_knees(run: StageRunner, dynamics: Dynamics) -> bool:
-    """Whether both end postures have the box's back face in front of the knee (less tolerance)."""
-    half = run.task.box_width / 2
-    for q in (run.q0, run.q1):
-        x = points_at_rest(dynamics, q)[0]
-        knee, grip = x[POINT_INDEX["knee"]], x[POINT_INDEX["grip"]]
-        if grip - half < knee + run.task.tolerance:
-            return False
-    return True
-
-
-def cold_iteration_budget(intervals: int) -> int:
-    """Iterations a cold stage gets when other starts come next.
-
-    Converging cold full stages took 54-290 iterations (N = 16-100: the paper's
-    lifts, the sweep grids); the ones that took more sat in fatrop's restoration
-    phase for up to 1000 (17-30 s), failed or ended in a poor local optimum
-    (effort 0.87 where its neighbours had 0.53-0.66), while a solved
-    neighbour's start then converged in 28-41 iterations (once 237).
-    """
-    return max(300, 4 * intervals)
-
-
-def _cold_stages(run: StageRunner, dynamics: Dynamics, fallback: bool = True) -> SolvedStage:
-    """``smooth`` (box in front of the knee, no table rule) then ``full`` (disjunctions).
-
-    ``full`` starts from the minimum-jerk motion instead when ``smooth`` cannot
-    hold next to an end posture (box behind the knee) or fails. ``fallback``:
-    whether a ``full`` that fatrop fails is retried with IPOPT at once; without
-    it, both stages get only :func:`cold_iteration_budget` iterations, since
-    other starts come next.
-    """
-    o, t, s = run.options, run.task, run.subject
-    cap = None if fallback else cold_iteration_budget(o.intervals)
-    _, q, qd, qdd, jerk = minimum_jerk(run.q0, run.q1, t.duration, o.intervals)
-    cons = o.constraints
-    if not (o.continuation and cons.continuation_needed) or (
-            cons.box_knee and not _box_in_front_of_knees(run, dynamics)):
-        # The smooth stage's "box in front of the knee" cannot hold next to an end
-        # posture with the box behind the knee (a deep squat): the full rules directly.
-        problem = run.problem(dynamics, _structure(o, t, s, "disjunction"))
-        return run.run("full", problem, problem.pack(q, qd, qdd, jerk, run.params), None,
-                       fallback=fallback, max_iterations=cap)
-    modes = run.problem(dynamics, _structure(o, t, s, "modes"))
-    smooth = run.run("smooth", modes, modes.pack(q, qd, qdd, jerk, run.params),
-                     sched.in_front_of_knee(modes) if cons.box_knee else {},
-                     fallback=fallback, max_iterations=cap)
-    if run.out_of_time():
-        return smooth if not smooth.success else run.stop(
-            smooth, "time limit reached after the smooth stage: the table and knee rules "
-            "are not solved yet")
-    full = run.problem(dynamics, _structure(o, t, s, "disjunction"))
-    if not smooth.success:
-        return run.run("full", full, full.pack(q, qd, qdd, jerk, run.params), None,
-                       fallback=fallback, max_iterations=cap)
-    m = modes.unpack(smooth.w)
-    return run.run("full", full, full.pack(m["q"], m["qd"], m["qdd"], m["jerk"], run.params),
-                   None, fallback=fallback, max_iterations=cap)
 
 
 def solve(subject: Subject, task: Task, options: Options | None = None,
@@ -422,7 +230,7 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
     run = StageRunner(subject, task, options, q0, q1, params, progress, started=t_build)
     via = None
     if way_out is not None:
-        via = _Motion(*through(q0, way_out[0], q1, task.duration, options.intervals))
+        via = StartMotion(*through(q0, way_out[0], q1, task.duration, options.intervals))
     build_time = _time.perf_counter() - t_build
 
     search_end = None
@@ -435,7 +243,7 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
     if final or result.success or not use_atlas:
         return _solution(run, result, dynamics, origin, build_time)
     if not run.out_of_time():
-        result, found = _diagnose(run, dynamics, result, via)
+        result, found = diagnose(run, dynamics, result, via)
         if found is not None:
             result, origin = _adopt(None, origin, result, found)
     if not result.success and run.out_of_time() and result.stats.name not in (
@@ -446,7 +254,7 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
 
 
 def _search(run: StageRunner, dynamics: Dynamics, initial_guess: Solution | str | None,
-            via: _Motion | None, cold_fallback: bool, use_atlas: bool, compare_atlas: bool
+            via: StartMotion | None, cold_fallback: bool, use_atlas: bool, compare_atlas: bool
             ) -> tuple[SolvedStage, dict | None, bool]:
     """The starts of the module docstring in turn, until one solves the task.
 
@@ -459,7 +267,7 @@ def _search(run: StageRunner, dynamics: Dynamics, initial_guess: Solution | str 
     result, origin = None, None
     if isinstance(initial_guess, Solution):
         origin = {"from": "solution", "name": initial_guess.name}
-        result = _warm_stages(run, dynamics, initial_guess)
+        result = warm_stages(run, dynamics, initial_guess)
         origin["used"] = result.success
         if not (result.success or cold_fallback):
             return result, origin, True
@@ -478,7 +286,7 @@ def _search(run: StageRunner, dynamics: Dynamics, initial_guess: Solution | str 
     if (via is not None and use_atlas and options.atlas_starts > 0 and not _solved(result)
             and not run.out_of_time()):
         # The box starts under the table: through the posture that brings it out.
-        stage = _warm_stages(run, dynamics, via)
+        stage = warm_stages(run, dynamics, via)
         by_way_out = stage.success
         result, origin = _adopt(result, origin, stage, {"from": "way out from under the table",
                                                         "used": stage.success})
@@ -492,7 +300,7 @@ def _search(run: StageRunner, dynamics: Dynamics, initial_guess: Solution | str 
         guess, found = _coarse_guess(subject, task, options, dynamics, run)
         coarse_ran = found is not None
         if guess is not None:
-            stage = _warm_stages(run, dynamics, guess)
+            stage = warm_stages(run, dynamics, guess)
             found["used"] = stage.success
             if by_way_out:
                 result, origin = _lower(result, {**origin, "after": found}, stage, found)
@@ -501,7 +309,7 @@ def _search(run: StageRunner, dynamics: Dynamics, initial_guess: Solution | str 
     if result is None or (not result.success and not run.out_of_time() and not coarse_ran):
         # The cold stages on the fine grid only when no coarse pass ran: where the
         # cold stages failed on 15 intervals they failed on 50 too, 5x dearer.
-        cold = _cold_stages(run, dynamics, fallback=False)
+        cold = cold_stages(run, dynamics, fallback=False)
         if result is None or cold.success or cold.solver == "fatrop":
             result = cold
     if result.ipopt_may_help and not run.out_of_time() and not use_atlas:
@@ -509,101 +317,6 @@ def _search(run: StageRunner, dynamics: Dynamics, initial_guess: Solution | str 
         # on the fine grid a failed solve goes on to find the blocking rule instead.
         result = run.ipopt_retry(result, IPOPT_BUDGET)
     return result, origin, False
-
-
-def _suspects(run: StageRunner, failed: SolvedStage) -> list[tuple[str, ...]]:
-    """Families of rules that may block a task, in the order they are tried.
-
-    Balance and strength first: a motion without them is still one a person
-    could make with a step or more strength, so it says what to change (a T =
-    1.5 s paper lift solves without the balance rule and also, through the
-    table top, without the table rule). Then the others, the most violated at
-    the failed answer first.
-    """
-    cons = run.options.constraints
-    on = [family for family in BLOCKING_FAMILIES
-          if any(getattr(cons, g.split(".", 1)[1]) for g in family)]
-    worst = violations(failed, run.params)
-    first = [f for f in on if f in BLOCKING_FAMILIES[:2]]
-    rest = sorted((f for f in on if f not in first),
-                  key=lambda family: -max(worst.get(g, 0.0) for g in family))
-    joint = [JOINT_FAMILY] if cons.stability and cons.box_thigh else []
-    return (first + rest)[:DIAGNOSIS_TRIES] + joint
-
-
-def _diagnose(run: StageRunner, dynamics: Dynamics, failed: SolvedStage,
-              via: _Motion | None = None) -> tuple[SolvedStage, dict | None]:
-    """Which rule blocks a task no start could solve: the answer without it, marked infeasible.
-
-    Each suspect family of rules (:func:`_suspects`) is left out in
-    turn, from the best ranked atlas start (else the motion through the way out from
-    under the table, ``via``). The first that lets the lift solve is the
-    answer: the returned stage holds that motion, with the task's full bounds,
-    so the solution's violations (and ``blocking``) show which rule it breaks
-    and by how much, unless the whole task then solves from that motion
-    (:func:`_restored`). If none does, the failed stage is returned with a
-    message that names the families tried (an ``unsolved`` entry in the
-    statistics); as it was when the time ran out first. The second value is
-    the start record of a restored solution, else None.
-    """
-    candidates = starts.nearest_lifts(run.subject, run.task, dynamics, run.q0, run.q1,
-                                      starts.SCREENED_STARTS)
-    if via is None and not candidates:
-        return failed, None
-    # The best ranked start, as the search's first: the nearest by distance failed
-    # without balance on lifts that then solved from the ranked one (d116).
-    problem = run.problem(dynamics, _structure(run.options, run.task, run.subject, "modes"))
-    best = starts.ranked(run, problem, candidates)
-    lift = best[0][0] if best else via
-    tried = []
-    for family in _suspects(run, failed):
-        if run.out_of_time():
-            return failed, None
-        tried.append(" and ".join(family))
-        stage = _warm_stages(run, dynamics, lift, relax=family)
-        if not stage.success:
-            continue
-        lbg, ubg = stage.problem.bounds(run.subject, stage.schedule)
-        full = replace(stage, lbg=lbg, ubg=ubg)
-        broken = {g: v for g, v in violations(full, run.params).items() if g in family}
-        rule = max(broken, key=broken.get)
-        if broken[rule] <= 1e-6:
-            # Solved with every rule met after all: a start the cascade lacked.
-            return full, None
-        restored = _restored(run, dynamics, stage)
-        if restored is not None:
-            return restored, {"from": f"the lift without {' and '.join(family)}",
-                              "used": True}
-        message = (f"infeasible: without {' and '.join(family)} the lift solves, and it "
-                   f"then breaks {rule} by {broken[rule]:.3g} ({UNITS.get(rule, '-')}); "
-                   "no motion found keeps every rule")
-        stats = replace(stage.stats, name="diagnosis", status="infeasible",
-                        return_status=message, iterations=0, solve_time_s=0.0,
-                        build_time_s=0.0)
-        run.stats.append(stats)
-        return replace(full, stats=stats), None
-    if not tried:
-        return failed, None
-    return run.give_up(failed, "no start solved the task, nor did it solve without "
-                               + "; nor without ".join(tried) + ". The last stage ended: "
-                               + failed.stats.return_status), None
-
-
-def _restored(run: StageRunner, dynamics: Dynamics, relaxed: SolvedStage) -> SolvedStage | None:
-    """The whole task solved warm from the answer of a stage that left rules out, or None.
-
-    That answer often breaks the left-out rule only slightly (the paper lift from
-    the coarse grid: balance by 0.003, where the atlas start solves it), and it is
-    a nearer start than any the cascade had: a task is called infeasible only
-    after the whole task failed from there too.
-    """
-    if run.out_of_time():
-        return None
-    nodes = relaxed.problem.unpack(relaxed.w)
-    time = np.linspace(0.0, run.task.duration, relaxed.problem.n + 1)
-    motion = _Motion(time, nodes["q"], nodes["qd"], nodes["qdd"], nodes["jerk"])
-    stage = _warm_stages(run, dynamics, motion, name="restored")
-    return stage if stage.success else None
 
 
 def _adopt(result: SolvedStage | None, origin: dict | None, stage: SolvedStage, found: dict
