@@ -3,17 +3,16 @@
 Run ``python -m liftsim.sweep.atlas_build [--count 300] [--path PATH] [--time-limit S]``.
 
 A path other than the installed atlas's builds a new atlas whose solves start
-from the installed one (each draw's nearest lifts), which is how the atlas was
-rebuilt at jerk weight 100: ``--count 600 --time-limit 12`` into a new file,
-then copied over ``atlas.json``. The 16 grid lifts of the old file (the only
-ones without a table) are not draws of :data:`SEED`: they were carried over and
-solved again at 100 from their tasks, which their stored features give
-exactly (the paper's subject and the median woman, a 0.3 m box).
+from the installed one (each lift's nearest lifts), which is how the atlas is
+rebuilt after a change of the defaults (session 13: the jerk-change weight 30):
+``--count 600 --time-limit 12`` into a new file, then copied over
+``atlas.json``.
 
-The atlas's lifts are drawn from the working population with
+The atlas's lifts are the 16 of :func:`grid` (the only ones without a table)
+and draws from the working population with
 :func:`liftsim.sweep.population.draw` under :data:`SEED`, which the population
 benchmark never uses, so the benchmark measures lifts the atlas has not seen.
-Each is solved with liftsim's defaults, in draw order, starting from the atlas
+Each is solved with liftsim's defaults, in order, starting from the atlas
 built so far (the first ones from the entries already in the file, or cold),
 and kept when it succeeds with the body and balance checks of
 :mod:`liftsim.analysis.plausibility` met (a box through the legs should not
@@ -32,6 +31,7 @@ import json
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from liftsim.analysis.plausibility import check
@@ -39,13 +39,73 @@ from liftsim.errors import LiftsimError
 from liftsim.ocp.strategy import atlas
 from liftsim.ocp.strategy.solve import solve
 from liftsim.options import Options
+from liftsim.subject import Subject
 from liftsim.sweep.population import Draw, draw
+from liftsim.task import Posture, Table, Task
 
 #: The atlas's own sample; the benchmark draws under other seeds.
 SEED = 20261221
 
 
-def _entry_of(d: Draw, options: Options) -> tuple[dict | None, str]:
+#: The grid's subjects: the paper's (1.80 m, 96.8 kg) and the median woman of
+#: ANSUR II (1.626 m, 66.8 kg), each with the paper's strengths.
+GRID_SUBJECTS = {"paper-subject": (1.8, 96.8), "median-woman": (1.626, 66.8)}
+#: The grid's open tables' top heights [m] (front edge 0.35 m), None for no table.
+GRID_TABLES = (0.75, 1.05, 1.37, None)
+#: The grid's loads [kg].
+GRID_LOADS = (15.0, 5.0)
+
+
+@dataclass(frozen=True)
+class GridLift:
+    """A lift of the atlas's grid: a 0.3 m box from (0.45, 0.15) m in 2.6 s.
+
+    Onto an open table with its front edge at 0.35 m (the box's centre 0.55 m
+    out, resting on the top), or with no table to (0.55, 1.52) m.
+
+    Attributes:
+        id: its atlas name, ``paper-subject_table1.05_load15``
+        height: stature [m]
+        mass: body mass [kg]
+        table_top: the table's top height [m], or None
+        load: box mass [kg]
+    """
+
+    id: str
+    height: float
+    mass: float
+    table_top: float | None
+    load: float
+
+    def subject(self) -> Subject:
+        """Who lifts: height and mass, the paper's strengths."""
+        return Subject(height=self.height, mass=self.mass)
+
+    def task(self) -> Task:
+        """The lift."""
+        table = None if self.table_top is None else Table(
+            front_edge_x=0.35, top_height=self.table_top, open_below=True)
+        end_z = 1.52 if self.table_top is None else self.table_top + 0.15
+        return Task(load=self.load, box_width=0.3, box_height=0.3, duration=2.6, table=table,
+                    start=Posture(box_center=(0.45, 0.15)),
+                    end=Posture(box_center=(0.55, end_z)))
+
+    def description(self) -> str:
+        """One line: who lifts what onto which table."""
+        where = "no table" if self.table_top is None else f"an open table {self.table_top} m"
+        return (f"{self.id}: {self.height:.3f} m {self.mass:.1f} kg; {self.load:g} kg box "
+                f"onto {where} in 2.6 s")
+
+
+def grid() -> list[GridLift]:
+    """The atlas's 16 grid lifts, the only ones without a table."""
+    return [GridLift(f"{who}_table{'none' if top is None else top}_load{load:g}", h, m, top,
+                     load)
+            for who, (h, m) in GRID_SUBJECTS.items() for top in GRID_TABLES
+            for load in GRID_LOADS]
+
+
+def _entry_of(d: Draw | GridLift, options: Options) -> tuple[dict | None, str]:
     """Solve one draw; its atlas entry (None when it is not kept) and a line saying why."""
     try:
         sol = solve(d.subject(), d.task(), options)
@@ -70,7 +130,7 @@ def _entry_of(d: Draw, options: Options) -> tuple[dict | None, str]:
 
 def build(count: int, path: Path = atlas.PATH, progress: Callable[[str], None] = print,
           options: Options | None = None) -> Path:
-    """Solve the first ``count`` draws of :data:`SEED` and write the kept ones to ``path``.
+    """Solve :func:`grid` and the first ``count`` draws of :data:`SEED`; write the kept ones.
 
     Entries already in ``path`` under the same names are kept and not solved
     again (a rebuild after a model change starts from an empty file).
@@ -88,7 +148,7 @@ def build(count: int, path: Path = atlas.PATH, progress: Callable[[str], None] =
         if data.get("format") == atlas.FORMAT:
             entries = {e["name"]: e for e in data["lifts"]}
     seen = set(entries)
-    for d in draw(SEED, count):
+    for d in [*grid(), *draw(SEED, count)]:
         if d.id in seen:
             continue
         start = time.perf_counter()

@@ -1,5 +1,6 @@
 """The atlas of solved lifts, starts from it, and the solve's strategy around it."""
 
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -271,3 +272,31 @@ def test_the_atlas_starts_tried_are_the_best_ranked_of_the_nearest(paper_solutio
     origin = paper_solution.extra["warm_start"]
     assert origin["tried"][0] == ranked[0][0].name
     assert origin["start_violation"] == pytest.approx(ranked[0][2], abs=1e-4)
+
+
+def test_the_atlas_grid_lifts_are_the_tasks_the_builder_describes():
+    """A rebuild solves the same grid lifts again: their stored features are their tasks'."""
+    from liftsim.body.dynamics import dynamics_for
+    from liftsim.body.model import POINT_INDEX, model_for
+    from liftsim.body.posture import end_postures
+    from liftsim.ocp.formulation.preflight import points_at_rest
+    from liftsim.options import Options
+    from liftsim.sweep.atlas_build import grid
+
+    stored = {lift.name: lift for lift in atlas.lifts()}
+    lifts = grid()
+    assert len(lifts) == 16 and all(g.id in stored for g in lifts)
+    # every other lift is a population draw of the builder's seed
+    names = {g.id for g in lifts}
+    assert all(name in names or re.fullmatch(r"d\d{3}", name) for name in stored)
+    for g in lifts:
+        subject, task = g.subject(), g.task()
+        dyn = dynamics_for(model_for(subject, task))
+        q0, q1 = end_postures(subject, task, dyn, Options().contact_tolerance)
+        boxes = [points_at_rest(dyn, q)[:, POINT_INDEX["grip"]] for q in (q0, q1)]
+        found = atlas.features(g.height, g.mass, task, *boxes)
+        kept = stored[g.id]
+        assert kept.kind == atlas.table_kind(task.table)
+        assert set(found) == set(kept.features)
+        for key, value in kept.features.items():
+            assert found[key] == pytest.approx(value, abs=1e-5), (g.id, key)
