@@ -300,3 +300,33 @@ def test_the_atlas_grid_lifts_are_the_tasks_the_builder_describes():
         assert set(found) == set(kept.features)
         for key, value in kept.features.items():
             assert found[key] == pytest.approx(value, abs=1e-5), (g.id, key)
+
+
+def test_a_start_still_converging_gets_more_budgets_only_after_the_other_starts_failed(
+        monkeypatch):
+    """More budgets go to the start nearest feasibility, once no start solved (issue 19)."""
+    from types import SimpleNamespace
+
+    from liftsim.ocp.strategy import solve as solve_module
+
+    dynamics, run = _paper_runner()
+    violations = iter([0.3, 0.05, 0.2, 0.5])
+    tried, continued = [], []
+
+    def first_stage(run, dynamics, lift, more):
+        assert more == 0 and not continued
+        tried.append(lift.name)
+        v = next(violations)
+        return SimpleNamespace(success=False, still_converging=v < 0.4, lift=lift.name,
+                               violation=lambda params, v=v: v)
+
+    def finished(run, stage):
+        continued.append(stage.lift)
+        return SimpleNamespace(success=True, still_converging=False)
+
+    monkeypatch.setattr(solve_module, "warm_stages", first_stage)
+    monkeypatch.setattr(solve_module, "finished", finished)
+    stage, origin = solve_module._from_atlas(run, dynamics, 4)
+    assert len(tried) == 4 and continued == [tried[1]]
+    assert stage.success and origin["name"] == tried[1] and origin["continued"]
+    assert origin["tried"] == tried

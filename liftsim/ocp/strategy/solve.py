@@ -63,7 +63,7 @@ from liftsim.ocp.strategy.assemble import assemble
 from liftsim.ocp.strategy.cold import cold_stages
 from liftsim.ocp.strategy.diagnosis import diagnose
 from liftsim.ocp.strategy.stages import Progress, SolvedStage, StageRunner, WarmStart, violations
-from liftsim.ocp.strategy.warm import StartMotion, structure_for, warm_stages
+from liftsim.ocp.strategy.warm import StartMotion, finished, structure_for, warm_stages
 from liftsim.ocp.strategy.waypoints import check_exit, through
 from liftsim.options import Options
 from liftsim.solution import Solution
@@ -135,6 +135,9 @@ def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
 
     The starts are the :data:`~liftsim.ocp.strategy.starts.SCREENED_STARTS`
     nearest atlas lifts, ranked by :func:`liftsim.ocp.strategy.starts.ranked`.
+    Each gets one iteration budget first; when none solves, the one that ran
+    out of budget still converging, nearest feasibility, gets its more budgets
+    and switch rounds (:func:`~liftsim.ocp.strategy.warm.finished`).
 
     Returns:
         The last stage run (None if the atlas has no comparable lift) and what
@@ -148,15 +151,26 @@ def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
     candidates = starts.nearest_lifts(s, t, dynamics, run.q0, run.q1,
                                       max(count, starts.SCREENED_STARTS))
     problem = run.problem(dynamics, structure_for(run.options, t, s, "modes"))
+    converging = []
     for lift, dist, excess in starts.ranked(run, problem, candidates)[:count]:
         if run.out_of_time():
             break
-        stage = warm_stages(run, dynamics, lift)
+        stage = warm_stages(run, dynamics, lift, more=0)
         origin["tried"].append(lift.name)
         origin.update(name=lift.name, distance=round(dist, 3), used=stage.success,
                       start_violation=round(excess, 4))
         if stage.success:
-            break
+            return stage, origin
+        if stage.still_converging:
+            converging.append((stage.violation(run.params), lift, dist, excess, stage))
+    if converging and not run.out_of_time():
+        # A start that ran out of budget while closing in gets more only once the
+        # others failed: where another start solved, the more budgets were spent
+        # in vain (1-3 s of the slowest solved lifts of the population benchmark).
+        _, lift, dist, excess, first = min(converging, key=lambda c: c[0])
+        stage = finished(run, first)
+        origin.update(name=lift.name, distance=round(dist, 3), used=stage.success,
+                      start_violation=round(excess, 4), continued=True)
     return stage, origin
 
 

@@ -27,7 +27,8 @@ from liftsim.task import Task
 MAX_SWITCH_ROUNDS = 2
 #: A switch round that lowers the objective by less than this share ends the rounds.
 SWITCH_GAIN = 2e-3
-#: How many more budgets a warm stage that is still converging may take (:func:`_continued`).
+#: How many more budgets a warm stage that is still converging may take (:func:`_continued`);
+#: the atlas starts give them only once every start has had its first (:func:`finished`).
 MORE_BUDGETS = 2
 
 
@@ -74,7 +75,7 @@ def warm_iteration_budget(intervals: int) -> int:
 
 def warm_stages(run: StageRunner, dynamics: Dynamics,
                  guess: Solution | atlas.AtlasLift | StartMotion, relax: tuple[str, ...] = (),
-                 name: str = "warm") -> SolvedStage:
+                 name: str = "warm", more: int | None = None) -> SolvedStage:
     """Start from a known motion (a neighbouring solution, an atlas lift).
 
     With the guess's own decision vector and multipliers (same problem shape):
@@ -85,6 +86,8 @@ def warm_stages(run: StageRunner, dynamics: Dynamics,
     failure is left to the caller, who has other starts to try first. ``relax``:
     constraint groups left out (:meth:`StageRunner.run`), with no switch rounds.
     ``name``: the first stage's name in the statistics, without ``relax``.
+    ``more``: how many more budgets a stage still converging may take
+    (default :data:`MORE_BUDGETS`; 0: none, :func:`finished` can give them later).
     """
     o, t, s = run.options, run.task, run.subject
     budget = warm_iteration_budget(o.intervals)
@@ -103,7 +106,22 @@ def warm_stages(run: StageRunner, dynamics: Dynamics,
     name = name if not relax else "without-" + "+".join(relax)
     stage = run.run(name, problem, w, schedule, warm=True, fallback=False,
                     max_iterations=budget, relax=relax)
-    stage = _continued(run, stage, budget, relax)
+    return finished(run, stage, relax, more)
+
+
+def finished(run: StageRunner, stage: SolvedStage, relax: tuple[str, ...] = (),
+             more: int | None = None) -> SolvedStage:
+    """A first warm stage taken to its end: more budgets while it converges, then switch rounds.
+
+    Args:
+        run: the solve's stage runner
+        stage: the first warm stage (the mode form), as :func:`warm_stages` ran it
+        relax: the constraint groups it left out (then no switch rounds)
+        more: how many more budgets it may take while still converging (default
+            :data:`MORE_BUDGETS`)
+    """
+    problem, budget = stage.problem, warm_iteration_budget(run.options.intervals)
+    stage = _continued(run, stage, budget, relax, MORE_BUDGETS if more is None else more)
     for k in range(0 if relax else MAX_SWITCH_ROUNDS):
         if not stage.success or run.out_of_time():
             break
@@ -124,7 +142,7 @@ def warm_stages(run: StageRunner, dynamics: Dynamics,
 
 
 def _continued(run: StageRunner, stage: SolvedStage, budget: int,
-               relax: tuple[str, ...]) -> SolvedStage:
+               relax: tuple[str, ...], more: int) -> SolvedStage:
     """A warm stage that ran out of budget while still closing in, continued where it stopped.
 
     Across the population benchmark, most warm stages that hit the budget were
@@ -137,7 +155,7 @@ def _continued(run: StageRunner, stage: SolvedStage, budget: int,
     the last one.
     """
     before = stage.violation(run.params, stage.start[0])
-    for _ in range(MORE_BUDGETS):
+    for _ in range(more):
         after = stage.violation(run.params)
         if not stage.still_converging or after >= before or run.out_of_time():
             break
