@@ -31,6 +31,15 @@ FATROP_MAX_ITERATIONS = 1
 #: without them (fatrop) small values stall, 1e-4 is robust.
 WARM_MU = 1e-4
 WARM_MU_WITH_MULTIPLIERS = 1e-6
+#: How far fatrop moves a warm start inside its bounds (``bound_push`` and
+#: ``bound_frac``). A start read off a solved lift sits on the bounds its rules
+#: made active; pushed in by 1e-6, fatrop's first steps were cut to a few
+#: thousandths by the fraction-to-boundary rule. Over 72 solved lifts of the
+#: population benchmark and the paper lift (session 14): 1e-6 took 33
+#: iterations (median; mean 53), 1e-2 24 (34), 1e-1 22 (31), 3e-1 23 (30); the
+#: paper lift 25, 17, 15 and 28. The optima stayed within 0.2 %, or found lower
+#: ones (d005 4.5 % lower).
+WARM_BOUND_PUSH = 0.1
 
 
 def status_of(stats: dict[str, Any], max_iterations: int) -> tuple[str, str]:
@@ -122,8 +131,8 @@ def solver_options(options: Options, solver: str, warm: bool = False,
             "fatrop.tol": FATROP_TOLERANCE_FACTOR * options.tolerance,
             "fatrop.acceptable_iter": 5,
         })
-        if warm:  # fatrop takes no multipliers: a small barrier and a tight push only
-            opts.update({"fatrop.mu_init": WARM_MU, "fatrop.bound_push": 1e-6,
-                         "fatrop.bound_frac": 1e-6})
+        if warm:  # fatrop takes no multipliers: a small barrier
+            opts.update({"fatrop.mu_init": WARM_MU, "fatrop.bound_push": WARM_BOUND_PUSH,
+                         "fatrop.bound_frac": WARM_BOUND_PUSH})
         return opts
     raise ValueError(f"solver {solver!r} has no option set")  # Options validates
