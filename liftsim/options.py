@@ -186,6 +186,10 @@ class Options:
             solve does not change; one that no start solves spends up to two
             more warm budgets (about 2.5 s each) before the way out and the
             coarse pass
+        lift_time_ladder: whether a lift that no start solves is tried again
+            slower (:mod:`liftsim.ocp.strategy.lift_time`: 1.5 down to 1.0 times
+            its lift time, each from the last): the infeasible answer then says
+            how long the lift must take, and a ladder that reaches 1.0 solves it
         verbose: print the solver's iteration log
     """
 
@@ -205,6 +209,7 @@ class Options:
     continuation: bool = True
     coarse_intervals: int = 15
     atlas_starts: int = 4
+    lift_time_ladder: bool = True
     verbose: bool = False
 
     def __post_init__(self) -> None:
@@ -216,7 +221,7 @@ class Options:
         if 0 < self.coarse_intervals < 4:
             raise InputError("options.coarse_intervals", self.coarse_intervals,
                              "0 (off) or an integer in [4, 500]")
-        for name in ("continuation", "verbose"):
+        for name in ("continuation", "lift_time_ladder", "verbose"):
             check_bool(f"options.{name}", getattr(self, name))
         check_range("options.cg_margin", self.cg_margin, 0.0, 0.5, "m")
         check_range("options.stability_margin", self.stability_margin, 0.0, 0.1, "m")

@@ -129,7 +129,7 @@ def _entry_of(d: Draw | GridLift, options: Options) -> tuple[dict | None, str]:
 
 
 def build(count: int, path: Path = atlas.PATH, progress: Callable[[str], None] = print,
-          options: Options | None = None) -> Path:
+          options: Options | None = None, only: frozenset[str] | None = None) -> Path:
     """Solve :func:`grid` and the first ``count`` draws of :data:`SEED`; write the kept ones.
 
     Entries already in ``path`` under the same names are kept and not solved
@@ -140,6 +140,9 @@ def build(count: int, path: Path = atlas.PATH, progress: Callable[[str], None] =
         path: the atlas file
         progress: called with one line per draw
         options: the solve options (default: liftsim's defaults)
+        only: solve only the lifts of these names (``--refresh``: the installed
+            atlas's, each starting from its own entry; minutes instead of the
+            hour the draws that are not kept cost)
     """
     options = options or Options()
     entries: dict[str, dict] = {}
@@ -149,7 +152,7 @@ def build(count: int, path: Path = atlas.PATH, progress: Callable[[str], None] =
             entries = {e["name"]: e for e in data["lifts"]}
     seen = set(entries)
     for d in [*grid(), *draw(SEED, count)]:
-        if d.id in seen:
+        if d.id in seen or (only is not None and d.id not in only):
             continue
         start = time.perf_counter()
         entry, line = _entry_of(d, options)
@@ -177,8 +180,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--path", type=Path, default=atlas.PATH, help="the atlas file")
     parser.add_argument("--time-limit", type=float, default=None,
                         help="Options.time_limit of each solve [s] (default: none)")
+    parser.add_argument("--refresh", action="store_true",
+                        help="re-solve only the installed atlas's lifts (into --path, which "
+                             "must then be another file), after a small change of the "
+                             "formulation")
     args = parser.parse_args(argv)
-    build(args.count, args.path, options=Options(time_limit=args.time_limit))
+    only = None
+    if args.refresh:
+        if args.path.resolve() == atlas.PATH.resolve():
+            parser.error("--refresh writes a new file: give --path")
+        only = frozenset(lift.name for lift in atlas.lifts())
+    build(args.count, args.path, options=Options(time_limit=args.time_limit), only=only)
     return 0
 
 

@@ -19,6 +19,7 @@ from liftsim.body.dynamics import dynamics_for
 from liftsim.body.model import load_model
 from liftsim.body.posture import end_postures
 from liftsim.ocp.formulation.motion import advance
+from liftsim.ocp.formulation.preflight import MOTION_CONTACT_SLACK
 from liftsim.scenario import load_scenario
 
 TOL = 1e-6  # constraint tolerance at the enforced instants
@@ -176,10 +177,11 @@ def test_stage_statistics_are_reported(paper_solution):
 def test_box_never_overlaps_table_at_enforced_instants(paper_solution):
     sol = paper_solution
     at = sol.sample(layout_times(sol))
-    rule = table_rule(sol.task, at["box_center"], sol.options.contact_tolerance)
+    # While it moves the box may touch a surface within MOTION_CONTACT_SLACK only.
+    rule = table_rule(sol.task, at["box_center"], MOTION_CONTACT_SLACK)
     assert rule.min() >= -TOL, f"box-table rule violated by {-rule.min():.2e} m"
     depth = slab_penetration(sol.task, at["box_center"])
-    assert depth.max() <= sol.options.contact_tolerance + TOL
+    assert depth.max() <= MOTION_CONTACT_SLACK + TOL
 
 
 def test_box_never_overlaps_table_between_enforced_instants(paper_solution, dense_table):
@@ -193,6 +195,9 @@ def test_box_never_overlaps_table_between_enforced_instants(paper_solution, dens
           f"{sol.options.contact_tolerance:.0e}), delta rule short by {-rule.min():.2e} m")
     assert depth.max() <= sol.options.contact_tolerance + BETWEEN_TOL
     assert rule.min() >= -BETWEEN_TOL, f"delta rule violated by {-rule.min():.2e} m"
+    # Issue 19's dense check: the rule without any contact tolerance holds within 1 mm.
+    assert table_rule(sol.task, center, 0.0).min() >= -1e-3
+    assert depth.max() <= 1e-3
 
 
 def test_box_is_raised_above_the_top_before_the_edge_and_lowered_onto_it(

@@ -49,10 +49,12 @@ def test_fatrop_is_the_default_and_needs_no_fallback(cold):
     assert cold.max_violation <= 1e-6
 
 
-@pytest.mark.parametrize("change_weight", [pytest.param(None, marks=pytest.mark.xfail(
-    strict=False, reason="issue 19: with the jerk-change weight 30 (the default since session "
-    "12) the cold paths end in two local optima 1 % apart at N = 25 (fatrop 3.527, IPOPT "
-    "3.490)")), 0.0])
+@pytest.mark.parametrize("change_weight", [None, pytest.param(0.0, marks=pytest.mark.xfail(
+    strict=False, reason="issue 19: the cold paths can end in two local optima 1-2 % apart at "
+    "N = 25. Sessions 12-14 at the default jerk-change weight 30 (fatrop 3.527, IPOPT 3.490); "
+    "since the box may sink 0.5 mm instead of 1 mm into a surface while it moves (session 15) "
+    "the default agrees (3.5476 both) and the weight 0 does not (fatrop 3.506, IPOPT "
+    "3.448)"))])
 def test_fatrop_and_ipopt_reach_the_same_optimum(cold, cold_ipopt, change_weight):
     if change_weight is not None:
         sc, fatrop = _options("fatrop", jerk_change_weight=change_weight)

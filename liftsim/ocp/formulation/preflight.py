@@ -129,6 +129,47 @@ def effort_scale(rate: float) -> float:
     return max(1.0, rate / SMOOTHING_EFFORT_ONSET) ** 2
 
 
+#: How far the box may sink into the floor, the table top or the slab's
+#: underside while it moves [m] (at most ``Options.contact_tolerance``). The
+#: fixed start node sits on its surface, and an interior-point solver needs a
+#: little room there; 1 micrometre served on the floor. With the whole 1 mm
+#: contact tolerance the box slid along the top 1.0-1.16 mm deep on 30 of 143
+#: population lifts (checked densely between the nodes): half of it keeps them
+#: within 0.7 mm.
+MOTION_CONTACT_SLACK = 0.5e-3
+
+
+def contact_slacks(task: Task, options: Options, dynamics: Dynamics, q0: np.ndarray,
+                   q1: np.ndarray) -> dict[str, float]:
+    """How far the box may overlap each surface during the lift [m], by surface.
+
+    :data:`MOTION_CONTACT_SLACK` (capped at ``options.contact_tolerance``), or
+    more where an end posture's box already overlaps that surface within the
+    contact tolerance (a centre typed to the millimetre, an IK posture's
+    rounding), so that the fixed end nodes keep every rule.
+    """
+    tol = options.contact_tolerance
+    hh = task.box_height / 2
+    heights = [float(points_at_rest(dynamics, q)[1, POINT_INDEX["grip"]]) for q in (q0, q1)]
+    bottoms = [z - hh for z in heights]
+    tops = [z + hh for z in heights]
+
+    def overlap(depths: list[float]) -> float:
+        # Only a box resting against the surface counts; one far from it, none.
+        return max([0.0] + [d for d in depths if 0.0 < d <= tol + 1e-12])
+
+    overlaps = {"floor": overlap([task.floor_z - b for b in bottoms])}
+    table = task.table
+    if table is not None:
+        overlaps["top"] = overlap([table.top_height - b for b in bottoms])
+        overlaps["underside"] = overlap([t - (table.top_height - table.thickness)
+                                         for t in tops])
+    else:
+        overlaps["top"] = overlaps["underside"] = 0.0
+    return {name: max(min(tol, MOTION_CONTACT_SLACK), depth)
+            for name, depth in overlaps.items()}
+
+
 def parameter_values(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
                      q0: np.ndarray, q1: np.ndarray) -> dict:
     """The task's and the body's parameters by name.
@@ -142,11 +183,12 @@ def parameter_values(subject: Subject, task: Task, options: Options, dynamics: D
     upright = np.array(dynamics.points(np.zeros(5), np.zeros(5), np.zeros(5))[0])
     head_axis = float(np.linalg.norm(upright[:, POINT_INDEX["head"]]
                                      - upright[:, POINT_INDEX["hip"]]))
-    top = (table.top_height - options.contact_tolerance) if table else 0.0
+    slack = contact_slacks(task, options, dynamics, q0, q1)
+    top = (table.top_height - slack["top"]) if table else 0.0
     smoothing = smoothing_scale(task.duration) * effort_scale(
         held_effort_rate(subject, task, dynamics, q0, q1))
     # A table closed below has no "below the slab": the slab reaches the floor.
-    underside = ((table.top_height - table.thickness + options.contact_tolerance)
+    underside = ((table.top_height - table.thickness + slack["underside"])
                  if table and table.open_below else -1e3)
     return {
         "step": task.duration / options.intervals, "load": task.load, "box_width": task.box_width,
@@ -154,7 +196,7 @@ def parameter_values(subject: Subject, task: Task, options: Options, dynamics: D
         "table_edge": table.front_edge_x if table else 0.0, "table_top": top,
         "table_underside": underside,
         "tolerance": task.tolerance, "edge_clearance": task.table_tolerance,
-        "floor": task.floor_z - options.contact_tolerance,
+        "floor": task.floor_z - slack["floor"],
         "strength_flexion": s_f, "strength_extension": s_e,
         "cg_margin": options.cg_margin, "mgh": subject.mass * GRAVITY * subject.height,
         "stability_margin": options.stability_margin, "cg_start_x": cg0[0], "cg_end_z": cg1[2],

@@ -58,7 +58,7 @@ from liftsim.ocp.formulation.preflight import (
     check_static_strength,
     parameter_values,
 )
-from liftsim.ocp.strategy import starts
+from liftsim.ocp.strategy import lift_time, starts
 from liftsim.ocp.strategy.assemble import assemble
 from liftsim.ocp.strategy.cold import cold_stages
 from liftsim.ocp.strategy.diagnosis import diagnose
@@ -219,15 +219,55 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     q0, q1 = end_postures(subject, task, dynamics, options.contact_tolerance)
     if options.constraints.strength:
         check_static_strength(subject, task, dynamics, q0, q1)
-    return _solve_between(subject, task, options, dynamics, q0, q1, progress, initial_guess,
-                          cold_fallback, t_build, compare_atlas=compare_atlas)
+    solution = _solve_between(subject, task, options, dynamics, q0, q1, progress,
+                              initial_guess, cold_fallback, t_build, compare_atlas=compare_atlas)
+    if solution.status == "infeasible" and options.lift_time_ladder:
+        solution = _slower(subject, task, options, dynamics, q0, q1, progress, solution,
+                           t_build)
+    return solution
+
+
+def _slower(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
+            q0: np.ndarray, q1: np.ndarray, progress: Progress | None, infeasible: Solution,
+            t_build: float) -> Solution:
+    """An infeasible answer with the lift time that works, or the task solved by the ladder."""
+    deadline = None if options.time_limit is None else t_build + options.time_limit
+
+    def solve_at(slower: Task, previous: Solution | None, left: float | None) -> Solution:
+        rung = options if left is None else replace(options, time_limit=left)
+        if progress is not None:
+            progress(f"lift-time ladder: the lift in {slower.duration:.2f} s")
+        return _solve_between(subject, slower, rung, dynamics, q0, q1, progress, previous,
+                              False, _time.perf_counter(), compare_atlas=False,
+                              diagnose_failure=False)
+
+    ladder = lift_time.climb(task, solve_at, deadline)
+    record = {"tried": [list(r) for r in ladder.tried], "factor": ladder.factor,
+              "lift_time_s": ladder.lift_time}
+    # Every stage is counted as spent: the failed search's, then the ladder's.
+    stages = (*infeasible.stages, *ladder.stages)
+    if ladder.factor == 1.0 and ladder.solution is not None:
+        solved = _changed(ladder.solution, stages=stages)
+        solved.extra["warm_start"] = {"from": "lift-time ladder", "used": True, **record}
+        return solved
+    infeasible.extra["lift_time_ladder"] = record
+    return _changed(infeasible, stages=stages,
+                    message=infeasible.message + lift_time.note(ladder, task))
+
+
+def _changed(solution: Solution, **changes: object) -> Solution:
+    """``dataclasses.replace`` that keeps what a warm start from the solution reuses."""
+    out = replace(solution, **changes)
+    if hasattr(solution, "_warm_start"):
+        object.__setattr__(out, "_warm_start", solution._warm_start)
+    return out
 
 
 def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
                    q0: np.ndarray, q1: np.ndarray, progress: Progress | None,
                    initial_guess: Solution | str | None, cold_fallback: bool,
-                   t_build: float, use_atlas: bool = True, compare_atlas: bool = True
-                   ) -> Solution:
+                   t_build: float, use_atlas: bool = True, compare_atlas: bool = True,
+                   diagnose_failure: bool = True) -> Solution:
     """:func:`solve` once the end postures are known (the coarse pass reuses them).
 
     ``t_build``: the ``time.perf_counter()`` at which this solve's set-up began;
@@ -254,7 +294,7 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
     with run.until(search_end):
         result, origin, final = _search(run, dynamics, initial_guess, via, cold_fallback,
                                         use_atlas, compare_atlas)
-    if final or result.success or not use_atlas:
+    if final or result.success or not use_atlas or not diagnose_failure:
         return _solution(run, result, dynamics, origin, build_time)
     if not run.out_of_time():
         result, found = diagnose(run, dynamics, result, via)

@@ -1,0 +1,68 @@
+"""The lift-time ladder: slower lifts, each from the last, until one fails."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from types import SimpleNamespace
+
+import pytest
+
+from liftsim.ocp.strategy import lift_time
+from liftsim.task import Task
+
+
+def _fake_solver(shortest: float):
+    """A solve_at that succeeds from ``shortest`` x the lift time upwards, and records calls."""
+    calls = []
+
+    def solve_at(task, previous, left):
+        calls.append((task.duration, previous))
+        ok = task.duration >= shortest - 1e-9
+        return SimpleNamespace(success=ok, task=task, stages=())
+    return solve_at, calls
+
+
+@pytest.fixture
+def task(paper_scenario) -> Task:
+    return replace(paper_scenario.task, duration=2.0)
+
+
+def test_the_ladder_stops_at_the_first_rung_that_fails_and_keeps_the_one_before(task):
+    solve_at, calls = _fake_solver(2.0 * 1.1)
+    result = lift_time.climb(task, solve_at, deadline=None)
+    assert result.factor == 1.1 and result.lift_time == pytest.approx(2.2)
+    assert result.tried == ((1.5, True), (1.3, True), (1.15, True), (1.1, True), (1.05, False))
+    # Each rung starts from the one before; the first from defaults.
+    assert calls[0][1] is None
+    assert [c[1].task.duration for c in calls[1:]] == pytest.approx([3.0, 2.6, 2.3, 2.2])
+    assert "2.20 s" in lift_time.note(result, task)
+
+
+def test_a_ladder_that_reaches_the_task_returns_the_task_itself(task):
+    solve_at, calls = _fake_solver(0.0)
+    result = lift_time.climb(task, solve_at, deadline=None)
+    assert result.factor == 1.0 and result.solution.task is task
+    assert len(calls) == len(lift_time.LADDER)
+
+
+def test_no_rung_solved_says_so_and_no_time_runs_none(task):
+    solve_at, _ = _fake_solver(10.0)
+    result = lift_time.climb(task, solve_at, deadline=None)
+    assert result.factor is None and result.solution is None and result.tried == ((1.5, False),)
+    assert "nor did it solve in 3.00 s" in lift_time.note(result, task)
+    solve_at, calls = _fake_solver(0.0)
+    none = lift_time.climb(task, solve_at, deadline=0.0)  # long past
+    assert none.tried == () and calls == [] and lift_time.note(none, task) == ""
+
+
+def test_each_rung_gets_the_time_that_is_left(task, monkeypatch):
+    clock = iter(range(100, 200, 1))
+    monkeypatch.setattr(lift_time._time, "perf_counter", lambda: float(next(clock)))
+    lefts = []
+
+    def solve_at(t, previous, left):
+        lefts.append(left)
+        return SimpleNamespace(success=True, task=t, stages=())
+    result = lift_time.climb(replace(task), solve_at, deadline=104.0)
+    # 4 s left, then 3, 2, 1: a first rung needs MIN_TIME_LEFT, later ones 0.5 s.
+    assert lefts == [4.0, 3.0, 2.0, 1.0] and result.factor == 1.1
