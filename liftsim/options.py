@@ -125,7 +125,9 @@ class Options:
             against the table's underside may overlap it [m]: contact within it
             is contact, so a centre typed to the millimetre or an end posture's
             rounding is not refused (1 mm; it was 0.1 mm on the table and 1
-            micrometre on the floor)
+            micrometre on the floor). While the box moves it may overlap a
+            surface by 0.5 mm at most
+            (:data:`liftsim.ocp.formulation.preflight.MOTION_CONTACT_SLACK`)
         solver: ``"fatrop"`` (structure-exploiting, the default) or ``"ipopt"``
             (with MUMPS); IPOPT also takes over when fatrop fails
         max_iterations: iteration limit per stage

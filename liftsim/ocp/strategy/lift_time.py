@@ -1,14 +1,15 @@
 """How long a lift that no start solves would have to take: a ladder of slower lifts.
 
-Most tasks the population benchmark answered "infeasible" (14 of 17 by the
-balance rule) were 13-22 kg boxes put on 1.0-1.3 m open tables in 1.2-1.7 s.
-Each solved at once when it took 1.5 times as long (16 of the 17; session 15),
-and from there, a few per cent slower at a time, down to 1.05-1.15 times the
-lift time asked for (docs/population.md). So an ergonomist's next question,
-"how much time does this lift need?", has an answer the solver can give in a
-few seconds: the same lift at :data:`LADDER` times its lift time, each rung
+Most tasks the population benchmark answered "infeasible" (13 of 16 by the
+balance rule) are 11-22 kg boxes put on 1.0-1.3 m open tables in 1.2-2.0 s.
+Solved 1.5 times as slowly, 16 of 17 solved at once (session 15), and from
+there, a few per cent faster at a time, down to 1.05-1.3 times the lift time
+asked for (docs/population.md). So an ergonomist's next question, "how much
+time does this lift need?", has an answer the solver can give in a few
+seconds: the same lift at :data:`LADDER` times its lift time, each rung
 starting from the one before, down to the asked-for time itself, which then
-counts as solved.
+counts as solved. Within the benchmark's 10 s limit, 9 of the 16 infeasible
+answers named such a lift time (1.1-1.3 x); the others ran out of time first.
 
 The rungs are local answers like every other solve: a rung that fails does
 not prove the shorter lifts impossible (d100-light failed at 1.02 x from its
