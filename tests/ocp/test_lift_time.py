@@ -66,3 +66,24 @@ def test_each_rung_gets_the_time_that_is_left(task, monkeypatch):
     result = lift_time.climb(replace(task), solve_at, deadline=104.0)
     # 4 s left, then 3, 2, 1: a first rung needs MIN_TIME_LEFT, later ones 0.5 s.
     assert lefts == [4.0, 3.0, 2.0, 1.0] and result.factor == 1.1
+
+
+def test_the_paper_lift_in_1_5_s_is_told_the_lift_time_that_keeps_its_balance(paper_scenario):
+    """Issue 19's example: infeasible by balance, and solved when slower (about 15 s)."""
+    from liftsim.ocp.strategy.solve import solve
+
+    sc = paper_scenario
+    fast = replace(sc.task, duration=1.5)
+    sol = solve(sc.subject, fast, replace(sc.options, time_limit=None))
+    assert sol.status == "infeasible" and sol.blocking == "balance.stability", sol.message
+    ladder = sol.extra["lift_time_ladder"]
+    assert ladder["factor"] in lift_time.LADDER and 1.0 < ladder["factor"] < 1.5
+    assert ladder["lift_time_s"] == pytest.approx(1.5 * ladder["factor"], abs=1e-3)
+    assert f"{ladder['lift_time_s']:.2f} s" in sol.message
+    # The ladder's stages are counted with the rest.
+    assert any(s.name.startswith("1.5x-") for s in sol.stages)
+    # The claim holds on its own: the lift at that time solves from defaults.
+    slower = solve(sc.subject, replace(fast, duration=ladder["lift_time_s"]),
+                   replace(sc.options, lift_time_ladder=False))
+    assert slower.success, slower.summary()
+    assert slower.max_violation <= 1e-6
