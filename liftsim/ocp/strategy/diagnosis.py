@@ -76,14 +76,12 @@ def diagnose(run: StageRunner, dynamics: Dynamics, failed: SolvedStage,
     statistics); as it was when the time ran out first. The second value is
     the start record of a restored solution, else None.
     """
-    candidates = starts.nearest_lifts(run.subject, run.task, dynamics, run.q0, run.q1,
-                                      starts.SCREENED_STARTS)
-    if via is None and not candidates:
-        return failed, None
     # The best ranked start, as the search's first: the nearest by distance failed
     # without balance on lifts that then solved from the ranked one (d116).
     problem = run.problem(dynamics, structure_for(run.options, run.task, run.subject, "modes"))
-    best = starts.ranked(run, problem, candidates)
+    best = starts.best_starts(run, dynamics, problem)
+    if via is None and not best:
+        return failed, None
     lift = best[0][0] if best else via
     tried = []
     for family in suspects(run, failed):

@@ -148,11 +148,10 @@ def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
     stage = None
     if count == 0:
         return stage, origin
-    candidates = starts.nearest_lifts(s, t, dynamics, run.q0, run.q1,
-                                      max(count, starts.SCREENED_STARTS))
     problem = run.problem(dynamics, structure_for(run.options, t, s, "modes"))
     converging = []
-    for lift, dist, excess in starts.ranked(run, problem, candidates)[:count]:
+    best = starts.best_starts(run, dynamics, problem, max(count, starts.SCREENED_STARTS))
+    for lift, dist, excess in best[:count]:
         if run.out_of_time():
             break
         stage = warm_stages(run, dynamics, lift, more=0)

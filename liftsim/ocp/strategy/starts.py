@@ -76,6 +76,16 @@ def nearest_lifts(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarr
     return atlas.nearest(found, atlas.table_kind(task.table), count)
 
 
+def best_starts(run: StageRunner, dynamics: Dynamics, problem: StageProblem,
+                count: int = SCREENED_STARTS) -> list[tuple[atlas.AtlasLift, float, float]]:
+    """The ``count`` atlas lifts nearest to the run's task as starts, best first.
+
+    :func:`nearest_lifts`, then :func:`ranked`: (lift, distance, violation) triples.
+    """
+    return ranked(run, problem, nearest_lifts(run.subject, run.task, dynamics, run.q0,
+                                              run.q1, count))
+
+
 def start_violation(run: StageRunner, problem: StageProblem, bounds: tuple[np.ndarray, ...],
                     lift: Motion) -> float:
     """The largest violation of the start from ``lift`` of every rule but strength.
