@@ -192,6 +192,10 @@ class Options:
             slower (:mod:`liftsim.ocp.strategy.lift_time`: 1.5 down to 1.0 times
             its lift time, each from the last): the infeasible answer then says
             how long the lift must take, and a ladder that reaches 1.0 solves it
+        raise_smoothing: whether a solved lift whose joints chatter (the
+            smoothness check of :mod:`liftsim.analysis.plausibility`) is solved
+            again with both jerk weights 1.5, 2 or 3 times larger until it does
+            not (:mod:`liftsim.ocp.strategy.smoother`); never with both weights 0
         verbose: print the solver's iteration log
     """
 
@@ -212,6 +216,7 @@ class Options:
     coarse_intervals: int = 15
     atlas_starts: int = 4
     lift_time_ladder: bool = True
+    raise_smoothing: bool = True
     verbose: bool = False
 
     def __post_init__(self) -> None:
@@ -223,7 +228,7 @@ class Options:
         if 0 < self.coarse_intervals < 4:
             raise InputError("options.coarse_intervals", self.coarse_intervals,
                              "0 (off) or an integer in [4, 500]")
-        for name in ("continuation", "lift_time_ladder", "verbose"):
+        for name in ("continuation", "lift_time_ladder", "raise_smoothing", "verbose"):
             check_bool(f"options.{name}", getattr(self, name))
         check_range("options.cg_margin", self.cg_margin, 0.0, 0.5, "m")
         check_range("options.stability_margin", self.stability_margin, 0.0, 0.1, "m")

@@ -11,7 +11,7 @@ import os
 import secrets
 import shutil
 from collections.abc import Iterator, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -258,6 +258,13 @@ class Solution:
         q, qd, qdd = sample(self.time, self.q, self.qd, self.qdd, self.jerk, t)
         dyn = dynamics_for(model_for(self.subject, self.task))
         return derived(dyn, self.task, q, qd, qdd) | {"time": t}
+
+    def replaced(self, **changes: Any) -> Solution:
+        """``dataclasses.replace``, keeping what a warm start from this solution reuses."""
+        out = replace(self, **changes)
+        if hasattr(self, "_warm_start"):
+            object.__setattr__(out, "_warm_start", self._warm_start)
+        return out
 
     def dense(self, per_interval: int = 10) -> dict[str, np.ndarray]:
         """:meth:`sample` on a grid ``per_interval`` times finer than the nodes."""

@@ -25,6 +25,7 @@ import numpy as np
 
 from liftsim.body.model import JOINT_NAMES, POINT_INDEX
 from liftsim.body.outline import OBSTACLES, clearance, obstacles
+from liftsim.ocp.formulation.motion import sample
 
 #: How deep the box may reach into the body outline [m].
 BODY_TOLERANCE = 0.01
@@ -74,6 +75,50 @@ def zigzag_share(values: np.ndarray) -> np.ndarray:
     if len(d2) < 2:
         return np.zeros(np.shape(values)[1])
     return (np.sign(d2[1:]) * np.sign(d2[:-1]) < 0).mean(axis=0)
+
+
+@dataclass(frozen=True)
+class Smoothness:
+    """The smoothness check alone: joint turning points and moment zig-zag.
+
+    Attributes:
+        turns: turning points per joint (joint angles on the exact motion)
+        zigzag: moment zig-zag share per joint (nodes)
+    """
+
+    turns: dict[str, int]
+    zigzag: dict[str, float]
+
+    @property
+    def passed(self) -> bool:
+        """At most :data:`MAX_TURNS` turning points per joint, mean zig-zag :data:`MAX_ZIGZAG`."""
+        return (max(self.turns.values()) <= MAX_TURNS
+                and float(np.mean(list(self.zigzag.values()))) <= MAX_ZIGZAG)
+
+
+def smoothness(solution: object, per_interval: int = 10) -> Smoothness:
+    """The smoothness check of :func:`check`, in about a millisecond.
+
+    The joint angles come from the exact motion between the nodes
+    (:func:`liftsim.ocp.formulation.motion.sample`), without the dense kinematics
+    the other checks need, so a solve can run it on every answer.
+
+    Args:
+        solution: a :class:`~liftsim.solution.Solution`
+        per_interval: samples per node interval
+    """
+    time = np.asarray(solution.time, dtype=float)
+    t = np.linspace(time[0], time[-1], (len(time) - 1) * per_interval + 1)
+    q, _, _ = sample(time, solution.q, solution.qd, solution.qdd, solution.jerk, t)
+    return _smoothness(q, solution.moments)
+
+
+def _smoothness(q: np.ndarray, moments: np.ndarray) -> Smoothness:
+    """Turning points of the sampled joint angles ``q`` [rad] and the node moments' zig-zag."""
+    q_deg = np.degrees(q)
+    turns = {j: turning_points(q_deg[:, k]) for k, j in enumerate(JOINT_NAMES)}
+    zig = dict(zip(JOINT_NAMES, (float(z) for z in zigzag_share(moments)), strict=True))
+    return Smoothness(turns, zig)
 
 
 @dataclass(frozen=True)
@@ -159,15 +204,14 @@ def check(solution: object, per_interval: int = 10) -> Plausibility:
     cop_range = (float(np.nanmin(cop)), float(np.nanmax(cop)))
     # An unloaded instant (NaN CoP) means the feet lift off: as bad as leaving them.
     outside = np.inf if np.isnan(cop).any() else max(0.0, cop_range[1] - toe, heel - cop_range[0])
-    q_deg = np.degrees(dense["q"])
-    turns = {j: turning_points(q_deg[:, k]) for k, j in enumerate(JOINT_NAMES)}
-    zig = dict(zip(JOINT_NAMES, (float(z) for z in zigzag_share(solution.moments)), strict=True))
+    smooth = _smoothness(dense["q"], solution.moments)
+    turns, zig = smooth.turns, smooth.zigzag
     failed = []
     if min(worst.values()) < -BODY_TOLERANCE:
         failed.append("body")
     if outside > COP_TOLERANCE:
         failed.append("cop")
-    if max(turns.values()) > MAX_TURNS or np.mean(list(zig.values())) > MAX_ZIGZAG:
+    if not smooth.passed:
         failed.append("smooth")
     peak = float(np.max(box[:, 1]))
     return Plausibility(

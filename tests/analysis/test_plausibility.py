@@ -149,3 +149,11 @@ def test_check_on_a_solution_and_its_json_has_what_the_shared_checker_reads(
         assert key in data, key
     assert {"box_width", "box_height"} <= set(data["task"]) and "height" in data["subject"]
     assert len(data["jerk"]) == len(data["time"]) - 1 and len(data["cop_x"]) == len(data["time"])
+
+
+def test_the_quick_smoothness_check_agrees_with_the_full_one(paper_solution):
+    from liftsim.analysis.plausibility import smoothness
+
+    quick, full = smoothness(paper_solution), check(paper_solution)
+    assert quick.turns == full.turns and quick.zigzag == full.zigzag
+    assert quick.passed == ("smooth" not in full.failed)

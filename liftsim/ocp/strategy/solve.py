@@ -58,7 +58,7 @@ from liftsim.ocp.formulation.preflight import (
     check_static_strength,
     parameter_values,
 )
-from liftsim.ocp.strategy import lift_time, starts
+from liftsim.ocp.strategy import lift_time, smoother, starts
 from liftsim.ocp.strategy.assemble import assemble
 from liftsim.ocp.strategy.cold import cold_stages
 from liftsim.ocp.strategy.diagnosis import diagnose
@@ -223,7 +223,33 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
     if solution.status == "infeasible" and options.lift_time_ladder:
         solution = _slower(subject, task, options, dynamics, q0, q1, progress, solution,
                            t_build)
+    if solution.success and options.raise_smoothing:
+        solution = _smoother(subject, task, dynamics, q0, q1, progress, solution, t_build)
     return solution
+
+
+def _smoother(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarray,
+              q1: np.ndarray, progress: Progress | None, solution: Solution,
+              t_build: float) -> Solution:
+    """The solved lift, or the same lift with more smoothing when its joints chatter."""
+    limit = solution.options.time_limit
+    deadline = None if limit is None else t_build + limit
+
+    def solve_again(raised: Options, previous: Solution) -> Solution:
+        if deadline is not None:
+            raised = replace(raised, time_limit=max(1e-3, deadline - _time.perf_counter()))
+        if progress is not None:
+            progress(f"smoothing raised: jerk weights {raised.jerk_weight:g} and "
+                     f"{raised.jerk_change_weight:g}")
+        # From its motion, by fatrop: with the solution itself the same problem shape
+        # would go to IPOPT for its multipliers, 5-10x dearer per iteration.
+        motion = StartMotion(previous.time, previous.q, previous.qd, previous.qdd,
+                             previous.jerk)
+        return _solve_between(subject, task, raised, dynamics, q0, q1, progress, motion,
+                              False, _time.perf_counter(), compare_atlas=False,
+                              diagnose_failure=False)
+
+    return smoother.smoothed(solution, solve_again, deadline)
 
 
 def _slower(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
@@ -246,25 +272,17 @@ def _slower(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
     # Every stage is counted as spent: the failed search's, then the ladder's.
     stages = (*infeasible.stages, *ladder.stages)
     if ladder.factor == 1.0 and ladder.solution is not None:
-        solved = _changed(ladder.solution, stages=stages)
+        solved = ladder.solution.replaced(stages=stages)
         solved.extra["warm_start"] = {"from": "lift-time ladder", "used": True, **record}
         return solved
     infeasible.extra["lift_time_ladder"] = record
-    return _changed(infeasible, stages=stages,
-                    message=infeasible.message + lift_time.note(ladder, task))
-
-
-def _changed(solution: Solution, **changes: object) -> Solution:
-    """``dataclasses.replace`` that keeps what a warm start from the solution reuses."""
-    out = replace(solution, **changes)
-    if hasattr(solution, "_warm_start"):
-        object.__setattr__(out, "_warm_start", solution._warm_start)
-    return out
+    return infeasible.replaced(stages=stages,
+                               message=infeasible.message + lift_time.note(ladder, task))
 
 
 def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
                    q0: np.ndarray, q1: np.ndarray, progress: Progress | None,
-                   initial_guess: Solution | str | None, cold_fallback: bool,
+                   initial_guess: Solution | StartMotion | str | None, cold_fallback: bool,
                    t_build: float, use_atlas: bool = True, compare_atlas: bool = True,
                    diagnose_failure: bool = True) -> Solution:
     """:func:`solve` once the end postures are known (the coarse pass reuses them).
@@ -306,8 +324,9 @@ def _solve_between(subject: Subject, task: Task, options: Options, dynamics: Dyn
     return _solution(run, result, dynamics, origin, build_time)
 
 
-def _search(run: StageRunner, dynamics: Dynamics, initial_guess: Solution | str | None,
-            via: StartMotion | None, cold_fallback: bool, use_atlas: bool, compare_atlas: bool
+def _search(run: StageRunner, dynamics: Dynamics,
+            initial_guess: Solution | StartMotion | str | None, via: StartMotion | None,
+            cold_fallback: bool, use_atlas: bool, compare_atlas: bool
             ) -> tuple[SolvedStage, dict | None, bool]:
     """The starts of the module docstring in turn, until one solves the task.
 
@@ -318,6 +337,11 @@ def _search(run: StageRunner, dynamics: Dynamics, initial_guess: Solution | str 
     """
     subject, task, options = run.subject, run.task, run.options
     result, origin = None, None
+    if isinstance(initial_guess, StartMotion):  # the solve's own re-solves
+        result = warm_stages(run, dynamics, initial_guess)
+        origin = {"from": "motion", "used": result.success}
+        if not (result.success or cold_fallback):
+            return result, origin, True
     if isinstance(initial_guess, Solution):
         origin = {"from": "solution", "name": initial_guess.name}
         result = warm_stages(run, dynamics, initial_guess)

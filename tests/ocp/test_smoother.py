@@ -1,0 +1,63 @@
+"""The smoother: a solved lift that chatters is solved again with larger jerk weights."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from types import SimpleNamespace
+
+import pytest
+
+from liftsim.ocp.strategy import smoother
+
+
+@pytest.fixture
+def chattering(paper_solution, monkeypatch):
+    """The paper lift, made to fail the smoothness check below a jerk weight of ``smooth_at``."""
+    state = {"smooth_at": 150.0, "calls": []}
+
+    def fake_smoothness(solution):
+        return SimpleNamespace(passed=solution.options.jerk_weight >= state["smooth_at"])
+
+    def solve_again(options, previous):
+        state["calls"].append((options.jerk_weight, options.jerk_change_weight, previous))
+        return previous.replaced(options=options, extra={})
+
+    monkeypatch.setattr(smoother, "smoothness", fake_smoothness)
+    solution = paper_solution.replaced(extra=dict(paper_solution.extra))
+    return solution, solve_again, state
+
+
+def test_a_smooth_lift_is_returned_as_it_is(chattering):
+    solution, solve_again, state = chattering
+    state["smooth_at"] = 0.0
+    assert smoother.smoothed(solution, solve_again, None) is solution
+    assert state["calls"] == []
+
+
+def test_a_chattering_lift_gets_both_weights_raised_until_it_is_smooth(chattering):
+    solution, solve_again, state = chattering
+    w, c = solution.options.jerk_weight, solution.options.jerk_change_weight
+    state["smooth_at"] = 2.0 * w  # 1.5x still chatters, 2x does not
+    out = smoother.smoothed(solution, solve_again, None)
+    assert [(a, b) for a, b, _ in state["calls"]] == [(1.5 * w, 1.5 * c), (2.0 * w, 2.0 * c)]
+    assert out.options.jerk_weight == 2.0 * w
+    assert out.extra["smoothing_raised"] == {"factor": 2.0, "tried": [1.5, 2.0],
+                                             "effort_before": solution.effort}
+    # Every re-solve's stages are counted after the first solve's.
+    assert len(out.stages) == 3 * len(solution.stages)
+    assert out.stages[-1].name.startswith("smooth2x-")
+
+
+def test_a_lift_no_raise_smooths_keeps_its_answer_and_says_what_was_tried(chattering):
+    solution, solve_again, state = chattering
+    state["smooth_at"] = float("inf")
+    out = smoother.smoothed(solution, solve_again, None)
+    assert out.options == solution.options and out.effort == solution.effort
+    assert out.extra["smoothing_raised"] == {"factor": None, "tried": list(smoother.RAISES)}
+
+
+def test_the_papers_own_criterion_is_never_smoothed(chattering):
+    solution, solve_again, state = chattering
+    bare = solution.replaced(options=replace(solution.options, jerk_weight=0.0,
+                                             jerk_change_weight=0.0))
+    assert smoother.smoothed(bare, solve_again, None) is bare and state["calls"] == []
