@@ -175,18 +175,19 @@ def test_the_search_leaves_the_diagnosis_its_share_of_the_time_limit(monkeypatch
     """A task no start solves still gets its blocking rule named in time (issue 19)."""
     import time
 
+    from liftsim.ocp.strategy import search as search_module
     from liftsim.ocp.strategy import solve as solve_module
     from liftsim.scenario import load_scenario
 
     seen = {}
-    search = solve_module._search
+    search = search_module._search
 
     def spy(run, *args):
         seen["left"] = None if run.deadline is None else run.deadline - time.perf_counter()
         seen["run"] = run
         return search(run, *args)
 
-    monkeypatch.setattr(solve_module, "_search", spy)
+    monkeypatch.setattr(search_module, "_search", spy)
     sc = load_scenario("paper_lift")
     t0 = time.perf_counter()
     sol = solve_module.solve(sc.subject, sc.task, replace(sc.options, intervals=12,
@@ -307,7 +308,7 @@ def test_a_start_still_converging_gets_more_budgets_only_after_the_other_starts_
     """More budgets go to the start nearest feasibility, once no start solved (issue 19)."""
     from types import SimpleNamespace
 
-    from liftsim.ocp.strategy import solve as solve_module
+    from liftsim.ocp.strategy import search as search_module
 
     dynamics, run = _paper_runner()
     violations = iter([0.3, 0.05, 0.2, 0.5])
@@ -324,9 +325,9 @@ def test_a_start_still_converging_gets_more_budgets_only_after_the_other_starts_
         continued.append(stage.lift)
         return SimpleNamespace(success=True, still_converging=False)
 
-    monkeypatch.setattr(solve_module, "warm_stages", first_stage)
-    monkeypatch.setattr(solve_module, "finished", finished)
-    stage, origin = solve_module._from_atlas(run, dynamics, 4)
+    monkeypatch.setattr(search_module, "warm_stages", first_stage)
+    monkeypatch.setattr(search_module, "finished", finished)
+    stage, origin = search_module._from_atlas(run, dynamics, 4)
     assert len(tried) == 4 and continued == [tried[1]]
     assert stage.success and origin["name"] == tried[1] and origin["continued"]
     assert origin["tried"] == tried

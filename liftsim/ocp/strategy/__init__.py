@@ -1,6 +1,9 @@
 """How a lift's optimal-control problem is solved: starts, stages, fallbacks.
 
-Modules: :mod:`~liftsim.ocp.strategy.solve` (validation, the order of the
+Modules: :mod:`~liftsim.ocp.strategy.solve` (validation, and what follows
+the search: :mod:`~liftsim.ocp.strategy.lift_time`, the lift-time ladder of an
+infeasible lift, and :mod:`~liftsim.ocp.strategy.smoother`, more smoothing for
+a lift that chatters), :mod:`~liftsim.ocp.strategy.search` (the order of the
 starts, the time split), :mod:`~liftsim.ocp.strategy.warm` and
 :mod:`~liftsim.ocp.strategy.cold` (the stages from a known motion and from a
 minimum-jerk one), :mod:`~liftsim.ocp.strategy.diagnosis` (the rule that
