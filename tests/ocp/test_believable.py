@@ -78,8 +78,9 @@ def smooth_solution():
     from liftsim.scenario import load_scenario
 
     sc = load_scenario(PAPER_TOML)
+    # The criterion's own answer, not the smoother's (which raises both weights).
     options = replace(sc.options, constraints=Constraints.paper(), jerk_weight=0.01,
-                      jerk_change_weight=30.0)
+                      jerk_change_weight=30.0, raise_smoothing=False)
     return solve(sc.subject, sc.task, options)
 
 

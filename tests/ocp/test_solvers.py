@@ -21,9 +21,10 @@ N = 25
 
 def _options(solver: str, **changes):
     sc = load_scenario(PAPER_TOML)
-    # The cold stages (no atlas start): the solvers are compared on them.
+    # The cold stages (no atlas start): the solvers are compared on them, without
+    # the smoother's re-solves.
     return sc, replace(sc.options, intervals=N, constraints=Constraints.paper(), solver=solver,
-                       atlas_starts=0, **changes)
+                       atlas_starts=0, raise_smoothing=False, **changes)
 
 
 @pytest.fixture(scope="module")
