@@ -21,6 +21,9 @@ CONSTRAINT_CLASSES: dict[str, tuple[str, ...]] = {
 SOLVERS = ("fatrop", "ipopt")
 #: Performance criteria: the paper's, and the alternatives its concluding remarks ask for.
 CRITERIA = ("effort", "torque", "jerk", "power", "minimax")
+#: The largest smoothing weights accepted (``jerk_weight``, ``jerk_change_weight``).
+MAX_JERK_WEIGHT = 1000.0
+MAX_JERK_CHANGE_WEIGHT = 100.0
 
 
 @dataclass(frozen=True)
@@ -234,8 +237,9 @@ class Options:
         check_range("options.stability_margin", self.stability_margin, 0.0, 0.1, "m")
         check_range("options.contact_tolerance", self.contact_tolerance, 0.0, 0.01, "m")
         check_range("options.tolerance", self.tolerance, 0.0, 1e-2, low_open=True)
-        check_range("options.jerk_weight", self.jerk_weight, 0.0, 1000.0)
-        check_range("options.jerk_change_weight", self.jerk_change_weight, 0.0, 100.0)
+        check_range("options.jerk_weight", self.jerk_weight, 0.0, MAX_JERK_WEIGHT)
+        check_range("options.jerk_change_weight", self.jerk_change_weight, 0.0,
+                    MAX_JERK_CHANGE_WEIGHT)
         if self.time_limit is not None:
             check_range("options.time_limit", self.time_limit, 0.0, 1e6, "s", low_open=True)
         check_choice("options.criterion", self.criterion, CRITERIA)

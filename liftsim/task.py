@@ -65,6 +65,8 @@ class Table:
                     low_open=True)
         check_bool("task.table.open_below", self.open_below)
 
+#: The longest lift time a task may have [s].
+MAX_DURATION = 20.0
 #: NIOSH duration categories (Applications Manual, Table 5): <= 1 h, <= 2 h, <= 8 h of lifting.
 NIOSH_DURATIONS = ("short", "moderate", "long")
 #: NIOSH coupling classes (Applications Manual, Table 6).
@@ -189,7 +191,7 @@ class Task:
         check_range("task.load", self.load, 0.0, 60.0, "kg")
         check_range("task.box_width", self.box_width, 0.0, 1.5, "m", low_open=True)
         check_range("task.box_height", self.box_height, 0.0, 1.5, "m", low_open=True)
-        check_range("task.duration", self.duration, 0.0, 20.0, "s", low_open=True)
+        check_range("task.duration", self.duration, 0.0, MAX_DURATION, "s", low_open=True)
         check_range("task.tolerance", self.tolerance, 0.0, 0.5, "m")
         if self.edge_clearance is not None:
             check_range("task.edge_clearance", self.edge_clearance, 0.0, 0.5, "m")

@@ -87,3 +87,13 @@ def test_the_paper_lift_in_1_5_s_is_told_the_lift_time_that_keeps_its_balance(pa
                    replace(sc.options, lift_time_ladder=False))
     assert slower.success, slower.summary()
     assert slower.max_violation <= 1e-6
+
+
+def test_rungs_beyond_the_longest_lift_time_are_skipped(paper_scenario):
+    from liftsim.task import MAX_DURATION
+
+    long = replace(paper_scenario.task, duration=0.8 * MAX_DURATION)  # 1.5 and 1.3 x too long
+    solve_at, calls = _fake_solver(0.0)
+    result = lift_time.climb(long, solve_at, deadline=None)
+    assert [f for f, _ in result.tried] == [1.15, 1.1, 1.05, 1.0]
+    assert max(d for d, _ in calls) <= MAX_DURATION

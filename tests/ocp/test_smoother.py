@@ -61,3 +61,14 @@ def test_the_papers_own_criterion_is_never_smoothed(chattering):
     bare = solution.replaced(options=replace(solution.options, jerk_weight=0.0,
                                              jerk_change_weight=0.0))
     assert smoother.smoothed(bare, solve_again, None) is bare and state["calls"] == []
+
+
+def test_raises_stop_at_the_largest_weights_options_accept(chattering):
+    from liftsim.options import MAX_JERK_CHANGE_WEIGHT
+
+    solution, solve_again, state = chattering
+    state["smooth_at"] = float("inf")
+    heavy = solution.replaced(options=replace(solution.options,
+                                              jerk_change_weight=0.6 * MAX_JERK_CHANGE_WEIGHT))
+    out = smoother.smoothed(heavy, solve_again, None)
+    assert out.extra["smoothing_raised"]["tried"] == [1.5]  # 2 x would pass the limit

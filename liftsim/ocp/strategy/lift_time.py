@@ -23,7 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from liftsim.solution import Solution, StageStats
-from liftsim.task import Task
+from liftsim.task import MAX_DURATION, Task
 
 #: Lift times tried, as multiples of the task's, slowest first. 1.5 solved 16
 #: of the 17 population lifts called infeasible; the last rungs are a few per
@@ -78,7 +78,10 @@ def climb(task: Task, solve_at: SolveAt, deadline: float | None) -> LadderResult
         left = None if deadline is None else deadline - _time.perf_counter()
         if left is not None and left < (MIN_TIME_LEFT if best is None else 0.5):
             break
-        slower = task if rung == 1.0 else replace(task, duration=round(task.duration * rung, 3))
+        duration = round(task.duration * rung, 3)
+        if duration > MAX_DURATION:
+            continue  # a lift time no task may have: the next rung is shorter
+        slower = task if rung == 1.0 else replace(task, duration=duration)
         solution = solve_at(slower, best, left)
         tried.append((rung, bool(solution.success)))
         stages.extend(replace(st, name=f"{rung:g}x-{st.name}") for st in solution.stages)

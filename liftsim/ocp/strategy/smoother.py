@@ -23,7 +23,7 @@ from collections.abc import Callable
 from dataclasses import replace
 
 from liftsim.analysis.plausibility import smoothness
-from liftsim.options import Options
+from liftsim.options import MAX_JERK_CHANGE_WEIGHT, MAX_JERK_WEIGHT, Options
 from liftsim.solution import Solution
 
 #: Factors on both jerk weights, tried in turn on a lift that chatters.
@@ -58,8 +58,10 @@ def smoothed(solution: Solution, solve_again: SolveAgain, deadline: float | None
     for factor in RAISES:
         if deadline is not None and deadline - _time.perf_counter() < MIN_TIME_LEFT:
             break
-        raised = replace(options, jerk_weight=options.jerk_weight * factor,
-                         jerk_change_weight=options.jerk_change_weight * factor)
+        weights = (options.jerk_weight * factor, options.jerk_change_weight * factor)
+        if weights[0] > MAX_JERK_WEIGHT or weights[1] > MAX_JERK_CHANGE_WEIGHT:
+            break  # beyond what Options accepts: the weights were large already
+        raised = replace(options, jerk_weight=weights[0], jerk_change_weight=weights[1])
         again = solve_again(raised, solution)
         tried.append(factor)
         stages.extend(replace(st, name=f"smooth{factor:g}x-{st.name}") for st in again.stages)
