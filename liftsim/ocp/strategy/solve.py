@@ -132,24 +132,37 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
         check_static_strength(subject, task, dynamics, q0, q1)
     solution = solve_between(subject, task, options, dynamics, q0, q1, progress,
                               initial_guess, cold_fallback, t_build, compare_atlas=compare_atlas)
+    # The ladder and the smoother share the solve's time limit.
+    deadline = None if options.time_limit is None else t_build + options.time_limit
     if solution.status == "infeasible" and options.lift_time_ladder:
         solution = _slower(subject, task, options, dynamics, q0, q1, progress, solution,
-                           t_build)
+                           deadline)
     if solution.success and options.raise_smoothing:
-        solution = _smoother(subject, task, dynamics, q0, q1, progress, solution, t_build)
+        solution = _smoother(subject, task, dynamics, q0, q1, progress, solution, deadline)
     return solution
+
+
+def _again(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
+           q0: np.ndarray, q1: np.ndarray, progress: Progress | None,
+           guess: Solution | StartMotion | None, time_limit: float | None) -> Solution:
+    """``task`` solved once more from ``guess`` alone (None: from defaults), undiagnosed.
+
+    What the ladder and the smoother ask of the search: no other start after
+    ``guess``, no comparison with the atlas, no diagnosis when it fails, within
+    ``time_limit`` [s] (None: ``options.time_limit``).
+    """
+    if time_limit is not None:
+        options = replace(options, time_limit=time_limit)
+    return solve_between(subject, task, options, dynamics, q0, q1, progress, guess, False,
+                         _time.perf_counter(), compare_atlas=False, diagnose_failure=False)
 
 
 def _smoother(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarray,
               q1: np.ndarray, progress: Progress | None, solution: Solution,
-              t_build: float) -> Solution:
+              deadline: float | None) -> Solution:
     """The solved lift, or the same lift with more smoothing when its joints chatter."""
-    limit = solution.options.time_limit
-    deadline = None if limit is None else t_build + limit
 
     def solve_again(raised: Options, previous: Solution) -> Solution:
-        if deadline is not None:
-            raised = replace(raised, time_limit=max(1e-3, deadline - _time.perf_counter()))
         if progress is not None:
             progress(f"smoothing raised: jerk weights {raised.jerk_weight:g} and "
                      f"{raised.jerk_change_weight:g}")
@@ -157,26 +170,21 @@ def _smoother(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarray,
         # would go to IPOPT for its multipliers, 5-10x dearer per iteration.
         motion = StartMotion(previous.time, previous.q, previous.qd, previous.qdd,
                              previous.jerk)
-        return solve_between(subject, task, raised, dynamics, q0, q1, progress, motion,
-                              False, _time.perf_counter(), compare_atlas=False,
-                              diagnose_failure=False)
+        left = None if deadline is None else max(1e-3, deadline - _time.perf_counter())
+        return _again(subject, task, raised, dynamics, q0, q1, progress, motion, left)
 
     return smoother.smoothed(solution, solve_again, deadline)
 
 
 def _slower(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
             q0: np.ndarray, q1: np.ndarray, progress: Progress | None, infeasible: Solution,
-            t_build: float) -> Solution:
+            deadline: float | None) -> Solution:
     """An infeasible answer with the lift time that works, or the task solved by the ladder."""
-    deadline = None if options.time_limit is None else t_build + options.time_limit
 
     def solve_at(slower: Task, previous: Solution | None, left: float | None) -> Solution:
-        rung = options if left is None else replace(options, time_limit=left)
         if progress is not None:
             progress(f"lift-time ladder: the lift in {slower.duration:.2f} s")
-        return solve_between(subject, slower, rung, dynamics, q0, q1, progress, previous,
-                              False, _time.perf_counter(), compare_atlas=False,
-                              diagnose_failure=False)
+        return _again(subject, slower, options, dynamics, q0, q1, progress, previous, left)
 
     ladder = lift_time.climb(task, solve_at, deadline)
     record = {"tried": [list(r) for r in ladder.tried], "factor": ladder.factor,
