@@ -8,8 +8,9 @@ asked for (docs/population.md). So an ergonomist's next question, "how much
 time does this lift need?", has an answer the solver can give in a few
 seconds: the same lift at :data:`LADDER` times its lift time, each rung
 starting from the one before, down to the asked-for time itself, which then
-counts as solved. Within the benchmark's 10 s limit, 9 of the 16 infeasible
-answers named such a lift time (1.1-1.3 x); the others ran out of time first.
+counts as solved. Within the benchmark's 10 s limit, 8-10 of the 16
+infeasible answers (by run) named such a lift time (1.1-1.3 x); the others ran
+out of time first.
 
 The rungs are local answers like every other solve: a rung that fails does
 not prove the shorter lifts impossible (d100-light failed at 1.02 x from its
@@ -32,6 +33,8 @@ LADDER: tuple[float, ...] = (1.5, 1.3, 1.15, 1.1, 1.05, 1.0)
 #: The least time left [s] for which the ladder starts: a rung from the atlas
 #: takes about 1 s, each rung from the one before 0.4-0.8 s.
 MIN_TIME_LEFT = 2.0
+#: The least time left [s] for a rung after the first.
+MIN_RUNG_TIME = 0.5
 
 #: ``solve_at(task, previous, time_limit)``: the lift solved from ``previous`` (a
 #: rung's solution, or None: from defaults, without a diagnosis when it fails).
@@ -76,7 +79,7 @@ def climb(task: Task, solve_at: SolveAt, deadline: float | None) -> LadderResult
     stages: list[StageStats] = []
     for rung in LADDER:
         left = None if deadline is None else deadline - _time.perf_counter()
-        if left is not None and left < (MIN_TIME_LEFT if best is None else 0.5):
+        if left is not None and left < (MIN_TIME_LEFT if best is None else MIN_RUNG_TIME):
             break
         duration = round(task.duration * rung, 3)
         if duration > MAX_DURATION:
