@@ -191,6 +191,14 @@ class Options:
             solve does not change; one that no start solves spends up to two
             more warm budgets (about 2.5 s each) before the way out and the
             coarse pass
+        atlas_best_of: how many of those starts must solve before the lowest
+            optimum is kept; 1: the first that solves. Two starts of the same
+            task can end in different local optima. Across the population
+            benchmark (``benchmarks/bench_optima.py``, 145 lifts) the first
+            start's optimum was more than 5 % above the lowest that any of the
+            8 nearest starts reached on 12 lifts (32 % at worst), 2 with 2.
+            A larger value costs about that many times the solver time; the
+            atlas's own lifts are solved with 4 (:mod:`liftsim.sweep.atlas_build`)
         lift_time_ladder: whether a lift that no start solves is tried again
             slower (:mod:`liftsim.ocp.strategy.lift_time`: 1.5 down to 1.0 times
             its lift time, each from the last): the infeasible answer then says
@@ -218,6 +226,7 @@ class Options:
     continuation: bool = True
     coarse_intervals: int = 15
     atlas_starts: int = 4
+    atlas_best_of: int = 1
     lift_time_ladder: bool = True
     raise_smoothing: bool = True
     verbose: bool = False
@@ -225,7 +234,7 @@ class Options:
     def __post_init__(self) -> None:
         for name, low, high in (("intervals", 4, 1000), ("samples_between_nodes", 0, 20),
                                 ("max_iterations", 1, 100000), ("coarse_intervals", 0, 500),
-                                 ("atlas_starts", 0, 10)):
+                                 ("atlas_starts", 0, 10), ("atlas_best_of", 1, 10)):
             object.__setattr__(self, name, check_int(f"options.{name}", getattr(self, name),
                                                      low, high))
         if 0 < self.coarse_intervals < 4:

@@ -1,6 +1,7 @@
 """Build the atlas of solved lifts, :mod:`liftsim.ocp.strategy.atlas`.
 
-Run ``python -m liftsim.sweep.atlas_build [--count 300] [--path PATH] [--time-limit S]``.
+Run ``python -m liftsim.sweep.atlas_build [--count 300] [--path PATH] [--time-limit S]
+[--best-of 4] [--refresh]``.
 
 A path other than the installed atlas's builds a new atlas whose solves start
 from the installed one (each lift's nearest lifts), which is how the atlas is
@@ -12,13 +13,21 @@ The atlas's lifts are the 16 of :func:`grid` (the only ones without a table)
 and draws from the working population with
 :func:`liftsim.sweep.population.draw` under :data:`SEED`, which the population
 benchmark never uses, so the benchmark measures lifts the atlas has not seen.
-Each is solved with liftsim's defaults, in order, starting from the atlas
+Each is solved with liftsim's defaults but :data:`BEST_OF`, in order, starting from the atlas
 built so far (the first ones from the entries already in the file, or cold),
 and kept when it succeeds with the body and balance checks of
 :mod:`liftsim.analysis.plausibility` met (a box through the legs should not
 seed others; a joint that turns once more than the smoothness check allows
 still gives a good order of contacts). The file is written after every kept
 lift, so an interrupted build resumes where it stopped.
+
+Polishing (session 16): ``--refresh`` with the default ``--best-of 4`` solves
+each installed lift again from its four best-ranked atlas starts (its own
+entry among them) and keeps the lowest optimum; copied over ``atlas.json`` and
+run again, each pass lets a better motion found for one lift seed its
+neighbours. The shipped atlas has had three passes (about 10 minutes each with
+two processes). Measured with ``benchmarks/bench_optima.py``: see
+``docs/population.md``.
 
 Kept apart from the atlas itself, which the solver reads: building it needs
 the solver and the population sampler.
@@ -45,6 +54,12 @@ from liftsim.task import Posture, Table, Task
 
 #: The atlas's own sample; the benchmark draws under other seeds.
 SEED = 20261221
+#: ``Options.atlas_best_of`` of the atlas's own solves: an entry is a start for
+#: many lifts, so it is the lowest optimum of its four best-ranked starts, not
+#: the first found (session 16: a first-found entry that carried the box up to
+#: 1.75 m and down onto a 1.12 m table led its neighbours to optima twice the
+#: best).
+BEST_OF = 4
 
 
 #: The grid's subjects: the paper's (1.80 m, 96.8 kg) and the median woman of
@@ -139,12 +154,13 @@ def build(count: int, path: Path = atlas.PATH, progress: Callable[[str], None] =
         count: draws to try
         path: the atlas file
         progress: called with one line per draw
-        options: the solve options (default: liftsim's defaults)
+        options: the solve options (default: liftsim's defaults but
+            ``atlas_best_of`` = :data:`BEST_OF`)
         only: solve only the lifts of these names (``--refresh``: the installed
             atlas's, each starting from its own entry; minutes instead of the
             hour the draws that are not kept cost)
     """
-    options = options or Options()
+    options = options or Options(atlas_best_of=BEST_OF)
     entries: dict[str, dict] = {}
     if path.exists():
         data = json.loads(path.read_text())
@@ -180,6 +196,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--path", type=Path, default=atlas.PATH, help="the atlas file")
     parser.add_argument("--time-limit", type=float, default=None,
                         help="Options.time_limit of each solve [s] (default: none)")
+    parser.add_argument("--best-of", type=int, default=BEST_OF,
+                        help="Options.atlas_best_of of each solve: keep the lowest optimum of "
+                             f"this many atlas starts that solve (default {BEST_OF})")
     parser.add_argument("--refresh", action="store_true",
                         help="re-solve only the installed atlas's lifts (into --path, which "
                              "must then be another file), after a small change of the "
@@ -190,7 +209,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.path.resolve() == atlas.PATH.resolve():
             parser.error("--refresh writes a new file: give --path")
         only = frozenset(lift.name for lift in atlas.lifts())
-    build(args.count, args.path, options=Options(time_limit=args.time_limit), only=only)
+    options = Options(time_limit=args.time_limit, atlas_best_of=args.best_of)
+    build(args.count, args.path, options=options, only=only)
     return 0
 
 

@@ -251,8 +251,9 @@ def test_starts_that_cut_the_table_rank_behind_a_farther_one_that_does_not(paper
     problem = run.problem(dynamics, structure_for(run.options, run.task, run.subject, "modes"))
     ranked = starts.ranked(run, problem, [(straight, 2.0), (solved, 2.5)])
     by_name = {lift.name: (d, v) for lift, d, v in ranked}
-    # The solved motion breaks no rule; the straight one goes through the table's slab.
-    assert by_name["solved"][1] <= 1e-6
+    # The solved motion breaks no rule beyond the contact tolerance it was solved with
+    # (the box may rest that deep in a surface); the straight one goes through the slab.
+    assert by_name["solved"][1] <= run.options.contact_tolerance
     assert by_name["straight"][1] > 0.05
     assert [lift.name for lift, _, _ in ranked] == ["solved", "straight"]
     merits = [d + starts.START_VIOLATION_WEIGHT * v for _, d, v in ranked]
@@ -331,3 +332,40 @@ def test_a_start_still_converging_gets_more_budgets_only_after_the_other_starts_
     assert len(tried) == 4 and continued == [tried[1]]
     assert stage.success and origin["name"] == tried[1] and origin["continued"]
     assert origin["tried"] == tried
+
+
+@pytest.mark.parametrize(("best_of", "expected"), [(1, 0), (2, 2), (4, 2)])
+def test_best_of_keeps_the_lowest_optimum_of_that_many_starts_that_solve(monkeypatch, best_of,
+                                                                         expected):
+    """atlas_best_of: starts go on after a success, and the lowest optimum is kept."""
+    from types import SimpleNamespace
+
+    from liftsim.ocp.strategy import search as search_module
+
+    dynamics, run = _paper_runner()
+    run.options = replace(run.options, atlas_best_of=best_of)
+    # Four starts: solved at 1.5, failed, solved at 1.1, solved at 1.3.
+    outcomes = iter([1.5, None, 1.1, 1.3])
+    tried = []
+
+    def first_stage(run, dynamics, lift, more):
+        tried.append(lift.name)
+        objective = next(outcomes)
+        return SimpleNamespace(success=objective is not None, still_converging=False,
+                               stats=SimpleNamespace(objective=objective),
+                               violation=lambda params: 1.0)
+
+    monkeypatch.setattr(search_module, "warm_stages", first_stage)
+    stage, origin = search_module._from_atlas(run, dynamics, 4)
+    assert stage.success
+    assert origin["name"] == tried[expected] and origin["used"]
+    # Starts stop once best_of have solved (the fourth is never needed for 2).
+    assert origin["tried"] == tried and len(tried) == {1: 1, 2: 3, 4: 4}[best_of]
+    assert stage.stats.objective == min(o for o in [1.5, None, 1.1, 1.3][:len(tried)] if o)
+
+
+def test_best_of_is_checked():
+    from liftsim.options import Options
+
+    with pytest.raises(InputError, match="atlas_best_of"):
+        Options(atlas_best_of=0)

@@ -83,7 +83,9 @@ def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
     nearest atlas lifts, ranked by :func:`liftsim.ocp.strategy.starts.ranked`.
     Each gets one iteration budget first; when none solves, the one that ran
     out of budget still converging, nearest feasibility, gets its more budgets
-    and switch rounds (:func:`~liftsim.ocp.strategy.warm.finished`).
+    and switch rounds (:func:`~liftsim.ocp.strategy.warm.finished`). With
+    ``options.atlas_best_of`` above 1, the starts go on after one solves until
+    that many have, and the lowest optimum is kept.
 
     Returns:
         The last stage run (None if the atlas has no comparable lift) and what
@@ -97,17 +99,25 @@ def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
     problem = run.problem(dynamics, structure_for(run.options, t, s, "modes"))
     converging = []
     best = starts.best_starts(run, dynamics, problem, max(count, starts.SCREENED_STARTS))
+    solved: list[tuple[SolvedStage, dict]] = []
     for lift, dist, excess in best[:count]:
         if run.out_of_time():
             break
         stage = warm_stages(run, dynamics, lift, more=0)
         origin["tried"].append(lift.name)
-        origin.update(name=lift.name, distance=round(dist, 3), used=stage.success,
+        record = dict(origin, name=lift.name, distance=round(dist, 3), used=stage.success,
                       start_violation=round(excess, 4))
         if stage.success:
-            return stage, origin
+            solved.append((stage, record))
+            if len(solved) >= run.options.atlas_best_of:
+                break
+            continue
+        origin = record
         if stage.still_converging:
             converging.append((stage.violation(run.params), lift, dist, excess, stage))
+    if solved:
+        stage, record = min(solved, key=lambda s: s[0].stats.objective)
+        return stage, dict(record, tried=origin["tried"])
     if converging and not run.out_of_time():
         # A start that ran out of budget while closing in gets more only once the
         # others failed: where another start solved, the more budgets were spent
