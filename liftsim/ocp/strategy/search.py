@@ -200,8 +200,11 @@ def _search(run: StageRunner, dynamics: Dynamics,
         if compare_atlas and result.success and (initial_guess.task != task
                                                  or initial_guess.subject != subject):
             # A neighbour's optimum can lead to another local optimum than the atlas's
-            # start (a sweep case ended 1.4 % above its cold solve): the better of both.
-            other, found = _from_atlas(run, dynamics, 1)
+            # starts (a sweep case ended 1.4 % above its cold solve): the better of both.
+            # The atlas's as a solve without a guess finds it, not only its first start:
+            # where that failed and a later one solved, the first alone left a warm
+            # answer 2.1 % above the solve from defaults (tests/sweep, session 16).
+            other, found = _from_atlas(run, dynamics, options.atlas_starts)
             result, origin = _lower(result, origin, other, found)
     # Some stage always runs, even past the time limit (its answer is reported as stopped).
     if use_atlas and not _solved(result) and not run.out_of_time():
