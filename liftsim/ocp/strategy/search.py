@@ -204,7 +204,8 @@ def _search(run: StageRunner, dynamics: Dynamics,
             # The atlas's as a solve without a guess finds it, not only its first start:
             # where that failed and a later one solved, the first alone left a warm
             # answer 2.1 % above the solve from defaults (tests/sweep, session 16).
-            other, found = _from_atlas(run, dynamics, options.atlas_starts)
+            # With atlas_starts = 0, compare_atlas still asks for its first start.
+            other, found = _from_atlas(run, dynamics, max(1, options.atlas_starts))
             result, origin = _lower(result, origin, other, found)
     # Some stage always runs, even past the time limit (its answer is reported as stopped).
     if use_atlas and not _solved(result) and not run.out_of_time():

@@ -109,7 +109,8 @@ def solve(subject: Subject, task: Task, options: Options | None = None,
             rescue wants when it tries several neighbours in turn)
         compare_atlas: whether a start from ``initial_guess`` that succeeded is
             compared with the answer from the atlas's starts (as without a
-            guess: the first of them that solves), the better kept (a
+            guess: the first of them that solves; the first start alone when
+            ``options.atlas_starts`` is 0), the better kept (a
             neighbour's optimum can be another local optimum; a sweep case once
             ended 1.4 % above its cold solve). False: the neighbour's answer
             alone, in about half the time, as an interactive re-solve wants
