@@ -37,7 +37,11 @@ SCREENED_STARTS = 8
 #: optimum of the 8 (once 110 %); with this weight 24, 302 and 7 (at most 18 %).
 #: Moments above strength are left out: a heavy lift breaks them from every
 #: start, and they told the starts that converge from those that do not apart
-#: no better than the distance.
+#: no better than the distance. Across the whole benchmark (session 16,
+#: ``benchmarks/bench_optima.py``) the first start that solves was more than 5 %
+#: above the best of the 8 on 37 of 144 lifts with the atlas then shipped; no
+#: ranking tried did much better (the start's effort + 100 x violation: 31),
+#: while polishing the atlas brought it to 12.
 START_VIOLATION_WEIGHT = 100.0
 
 
