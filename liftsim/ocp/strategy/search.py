@@ -116,8 +116,8 @@ def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
         if stage.still_converging:
             converging.append((stage.violation(run.params), lift, dist, excess, stage))
     if solved:
-        stage, record = min(solved, key=lambda s: s[0].stats.objective)
-        return stage, dict(record, tried=origin["tried"])
+        # Each record shares origin's "tried" list, so it names every start tried.
+        return min(solved, key=lambda s: s[0].stats.objective)
     if converging and not run.out_of_time():
         # A start that ran out of budget while closing in gets more only once the
         # others failed: where another start solved, the more budgets were spent
@@ -201,10 +201,10 @@ def _search(run: StageRunner, dynamics: Dynamics,
                                                  or initial_guess.subject != subject):
             # A neighbour's optimum can lead to another local optimum than the atlas's
             # starts (a sweep case ended 1.4 % above its cold solve): the better of both.
-            # The atlas's as a solve without a guess finds it, not only its first start:
-            # where that failed and a later one solved, the first alone left a warm
-            # answer 2.1 % above the solve from defaults (tests/sweep, session 16).
-            # With atlas_starts = 0, compare_atlas still asks for its first start.
+            # The atlas answer is the one a solve without a guess finds, not only its
+            # first start's: where that failed and a later one solved, the first alone
+            # left a warm answer 2.1 % above the solve from defaults (tests/sweep,
+            # session 16). With atlas_starts = 0, compare_atlas still asks for one start.
             other, found = _from_atlas(run, dynamics, max(1, options.atlas_starts))
             result, origin = _lower(result, origin, other, found)
     # Some stage always runs, even past the time limit (its answer is reported as stopped).
