@@ -40,6 +40,17 @@ WARM_MU_WITH_MULTIPLIERS = 1e-6
 #: paper lift 25, 17, 15 and 28. The optima stayed within 0.2 %, or found lower
 #: ones (d005 4.5 % lower).
 WARM_BOUND_PUSH = 0.1
+#: fatrop's acceptable tolerance (``tol_acceptable``, held for ``acceptable_iter``
+#: iterations) in a stage that continues a motion the solve has already found
+#: (a re-solve with more smoothing, a rule restored, more budgets for a start
+#: still converging, a switch round). Such stages often sat feasible to 1e-8
+#: and within 1e-5 of their final objective for 50-100 iterations while fatrop's
+#: unscaled dual infeasibility crept from 1e-5 to its 1e-6 tolerance (d100-light's
+#: smoothing re-solve: 362 iterations). Not for an atlas start's first stage: there
+#: a start that creeps is often in a poorer optimum, and stopping it early made it
+#: the answer (d164-short 49 % more effort, d128-light 15 %) where today the next
+#: start solves.
+FATROP_ACCEPTABLE_TOLERANCE = 3e-5
 
 
 def status_of(stats: dict[str, Any], max_iterations: int) -> tuple[str, str]:
@@ -85,7 +96,8 @@ def iterations(stats: dict) -> int:
 
 def solver_options(options: Options, solver: str, warm: bool = False,
                    callback: Any = None, time_limit: float | None = None,
-                   multipliers: bool = False, log_iterations: bool = False) -> dict:
+                   multipliers: bool = False, log_iterations: bool = False,
+                   acceptable: bool = False) -> dict:
     """The CasADi/solver option dictionary of one stage.
 
     Args:
@@ -98,6 +110,8 @@ def solver_options(options: Options, solver: str, warm: bool = False,
             fatrop takes none)
         log_iterations: fatrop prints its iteration table, for
             :class:`~liftsim.ocp.strategy.iterations.FatropReport`
+        acceptable: fatrop may stop at :data:`FATROP_ACCEPTABLE_TOLERANCE` (the
+            stage continues a motion already found)
     """
     opts: dict[str, Any] = {"print_time": False, "calc_lam_p": False}
     if callback is not None:
@@ -131,6 +145,8 @@ def solver_options(options: Options, solver: str, warm: bool = False,
             "fatrop.tol": FATROP_TOLERANCE_FACTOR * options.tolerance,
             "fatrop.acceptable_iter": 5,
         })
+        if acceptable:
+            opts["fatrop.tol_acceptable"] = FATROP_ACCEPTABLE_TOLERANCE
         if warm:  # fatrop takes no multipliers: a small barrier
             opts.update({"fatrop.mu_init": WARM_MU, "fatrop.bound_push": WARM_BOUND_PUSH,
                          "fatrop.bound_frac": WARM_BOUND_PUSH})

@@ -232,7 +232,7 @@ class StageRunner:
     def run(self, name: str, problem: StageProblem, w0: np.ndarray, schedule: dict | None,
             warm: tuple[np.ndarray, np.ndarray] | bool = False, solver: str | None = None,
             fallback: bool = True, max_iterations: int | None = None,
-            relax: tuple[str, ...] = ()) -> SolvedStage:
+            relax: tuple[str, ...] = (), acceptable: bool = False) -> SolvedStage:
         """Solve one stage; fatrop failures are retried with IPOPT.
 
         Args:
@@ -249,6 +249,9 @@ class StageRunner:
             relax: constraint groups left out of this solve (their rows free), to
                 find which rule blocks a task; the stage's ``lbg`` and ``ubg`` are
                 the relaxed ones
+            acceptable: the stage continues a motion the solve found, and fatrop
+                may stop at its acceptable tolerance
+                (:data:`~liftsim.ocp.strategy.settings.FATROP_ACCEPTABLE_TOLERANCE`)
         """
         lbx, ubx = problem.variable_bounds(self.limits, self.q0, self.q1, self.use)
         lbg, ubg = problem.bounds(self.subject, schedule)
@@ -259,7 +262,7 @@ class StageRunner:
                     lbg[slices[group]], ubg[slices[group]] = -np.inf, np.inf
         solver = solver or self.options.solver
         result = self._solve(name, problem, solver, w0, warm, schedule, (lbx, ubx, lbg, ubg),
-                             max_iterations)
+                             max_iterations, acceptable)
         if fallback and result.ipopt_may_help and not self.out_of_time():
             result = self.ipopt_retry(result)
         return result
@@ -278,7 +281,7 @@ class StageRunner:
 
     def _solve(self, name: str, problem: StageProblem, solver_name: str, w0: np.ndarray,
                warm: tuple | bool, schedule: dict | None, bnds: tuple,
-               max_iterations: int | None = None) -> SolvedStage:
+               max_iterations: int | None = None, acceptable: bool = False) -> SolvedStage:
         lbx, ubx, lbg, ubg = bnds
         options = self.options
         if solver_name == "fatrop":
@@ -293,7 +296,8 @@ class StageRunner:
         multipliers = isinstance(warm, tuple) and solver_name == "ipopt"
         opts = solver_options(options, solver_name, warm=warm is not False,
                               callback=callback, time_limit=left, multipliers=multipliers,
-                              log_iterations=self.progress is not None)
+                              log_iterations=self.progress is not None,
+                              acceptable=acceptable)
         start = _time.perf_counter()
         if callback is None:
             pattern = bound_pattern(lbx, ubx, lbg, ubg) if solver_name == "fatrop" else b""

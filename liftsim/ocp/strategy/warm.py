@@ -86,6 +86,9 @@ def warm_stages(run: StageRunner, dynamics: Dynamics,
     failure is left to the caller, who has other starts to try first. ``relax``:
     constraint groups left out (:meth:`StageRunner.run`), with no switch rounds.
     ``name``: the first stage's name in the statistics, without ``relax``.
+    A :class:`StartMotion` is a motion the solve has found itself, so its stages
+    may stop at fatrop's acceptable tolerance (``acceptable`` of
+    :meth:`StageRunner.run`); an atlas lift's or a neighbour's may not.
     ``more``: how many more budgets a stage still converging may take
     (default :data:`MORE_BUDGETS`; 0: none, :func:`finished` can give them later).
     """
@@ -105,7 +108,8 @@ def warm_stages(run: StageRunner, dynamics: Dynamics,
     schedule = sched.from_values(sched.alternatives(problem, w, run.params))
     name = name if not relax else "without-" + "+".join(relax)
     stage = run.run(name, problem, w, schedule, warm=True, fallback=False,
-                    max_iterations=budget, relax=relax)
+                    max_iterations=budget, relax=relax,
+                    acceptable=isinstance(guess, StartMotion))
     return finished(run, stage, relax, more)
 
 
@@ -131,7 +135,7 @@ def finished(run: StageRunner, stage: SolvedStage, relax: tuple[str, ...] = (),
         if count == 0:
             break
         nxt = run.run(f"switch{k + 1}", problem, stage.w, schedule, warm=True,
-                      fallback=False, max_iterations=budget)
+                      fallback=False, max_iterations=budget, acceptable=True)
         if not nxt.success or nxt.stats.objective >= stage.stats.objective:
             break
         gain = 1.0 - nxt.stats.objective / stage.stats.objective
@@ -160,6 +164,7 @@ def _continued(run: StageRunner, stage: SolvedStage, budget: int,
         if not stage.still_converging or after >= before or run.out_of_time():
             break
         stage = run.run(f"{stage.stats.name}-more", stage.problem, stage.w, stage.schedule,
-                        warm=True, fallback=False, max_iterations=budget, relax=relax)
+                        warm=True, fallback=False, max_iterations=budget, relax=relax,
+                        acceptable=True)
         before = after
     return stage
