@@ -130,5 +130,5 @@ def _restored(run: StageRunner, dynamics: Dynamics, relaxed: SolvedStage) -> Sol
     nodes = relaxed.problem.unpack(relaxed.w)
     time = np.linspace(0.0, run.task.duration, relaxed.problem.n + 1)
     motion = StartMotion(time, nodes["q"], nodes["qd"], nodes["qdd"], nodes["jerk"])
-    stage = warm_stages(run, dynamics, motion, name="restored")
+    stage = warm_stages(run, dynamics, motion, name="restored", acceptable=True)
     return stage if stage.success else None

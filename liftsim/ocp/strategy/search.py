@@ -187,7 +187,7 @@ def _search(run: StageRunner, dynamics: Dynamics,
     subject, task, options = run.subject, run.task, run.options
     result, origin = None, None
     if isinstance(initial_guess, StartMotion):  # the solve's own re-solves
-        result = warm_stages(run, dynamics, initial_guess)
+        result = warm_stages(run, dynamics, initial_guess, acceptable=True)
         origin = {"from": "motion", "used": result.success}
         if not (result.success or cold_fallback):
             return result, origin, True

@@ -75,7 +75,8 @@ def warm_iteration_budget(intervals: int) -> int:
 
 def warm_stages(run: StageRunner, dynamics: Dynamics,
                  guess: Solution | atlas.AtlasLift | StartMotion, relax: tuple[str, ...] = (),
-                 name: str = "warm", more: int | None = None) -> SolvedStage:
+                 name: str = "warm", more: int | None = None, acceptable: bool = False
+                 ) -> SolvedStage:
     """Start from a known motion (a neighbouring solution, an atlas lift).
 
     With the guess's own decision vector and multipliers (same problem shape):
@@ -86,11 +87,12 @@ def warm_stages(run: StageRunner, dynamics: Dynamics,
     failure is left to the caller, who has other starts to try first. ``relax``:
     constraint groups left out (:meth:`StageRunner.run`), with no switch rounds.
     ``name``: the first stage's name in the statistics, without ``relax``.
-    A :class:`StartMotion` is a motion the solve has found itself, so its stages
-    may stop at fatrop's acceptable tolerance (``acceptable`` of
-    :meth:`StageRunner.run`); an atlas lift's or a neighbour's may not.
     ``more``: how many more budgets a stage still converging may take
     (default :data:`MORE_BUDGETS`; 0: none, :func:`finished` can give them later).
+    ``acceptable``: the guess is a motion this solve has found (a re-solve with
+    more smoothing, a rule restored), so its stages may stop at fatrop's
+    acceptable tolerance (:meth:`StageRunner.run`); an atlas lift, a neighbour's
+    solution or a hand-made path may not.
     """
     o, t, s = run.options, run.task, run.subject
     budget = warm_iteration_budget(o.intervals)
@@ -108,13 +110,12 @@ def warm_stages(run: StageRunner, dynamics: Dynamics,
     schedule = sched.from_values(sched.alternatives(problem, w, run.params))
     name = name if not relax else "without-" + "+".join(relax)
     stage = run.run(name, problem, w, schedule, warm=True, fallback=False,
-                    max_iterations=budget, relax=relax,
-                    acceptable=isinstance(guess, StartMotion))
-    return finished(run, stage, relax, more)
+                    max_iterations=budget, relax=relax, acceptable=acceptable)
+    return finished(run, stage, relax, more, acceptable)
 
 
 def finished(run: StageRunner, stage: SolvedStage, relax: tuple[str, ...] = (),
-             more: int | None = None) -> SolvedStage:
+             more: int | None = None, acceptable: bool = False) -> SolvedStage:
     """A first warm stage taken to its end: more budgets while it converges, then switch rounds.
 
     Args:
@@ -123,9 +124,12 @@ def finished(run: StageRunner, stage: SolvedStage, relax: tuple[str, ...] = (),
         relax: the constraint groups it left out (then no switch rounds)
         more: how many more budgets it may take while still converging (default
             :data:`MORE_BUDGETS`)
+        acceptable: its further stages may stop at fatrop's acceptable tolerance,
+            as :func:`warm_stages` says
     """
     problem, budget = stage.problem, warm_iteration_budget(run.options.intervals)
-    stage = _continued(run, stage, budget, relax, MORE_BUDGETS if more is None else more)
+    stage = _continued(run, stage, budget, relax, MORE_BUDGETS if more is None else more,
+                       acceptable)
     for k in range(0 if relax else MAX_SWITCH_ROUNDS):
         if not stage.success or run.out_of_time():
             break
@@ -135,7 +139,7 @@ def finished(run: StageRunner, stage: SolvedStage, relax: tuple[str, ...] = (),
         if count == 0:
             break
         nxt = run.run(f"switch{k + 1}", problem, stage.w, schedule, warm=True,
-                      fallback=False, max_iterations=budget, acceptable=True)
+                      fallback=False, max_iterations=budget, acceptable=acceptable)
         if not nxt.success or nxt.stats.objective >= stage.stats.objective:
             break
         gain = 1.0 - nxt.stats.objective / stage.stats.objective
@@ -146,7 +150,7 @@ def finished(run: StageRunner, stage: SolvedStage, relax: tuple[str, ...] = (),
 
 
 def _continued(run: StageRunner, stage: SolvedStage, budget: int,
-               relax: tuple[str, ...], more: int) -> SolvedStage:
+               relax: tuple[str, ...], more: int, acceptable: bool) -> SolvedStage:
     """A warm stage that ran out of budget while still closing in, continued where it stopped.
 
     Across the population benchmark, most warm stages that hit the budget were
@@ -165,6 +169,6 @@ def _continued(run: StageRunner, stage: SolvedStage, budget: int,
             break
         stage = run.run(f"{stage.stats.name}-more", stage.problem, stage.w, stage.schedule,
                         warm=True, fallback=False, max_iterations=budget, relax=relax,
-                        acceptable=True)
+                        acceptable=acceptable)
         before = after
     return stage
