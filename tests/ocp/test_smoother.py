@@ -72,3 +72,58 @@ def test_raises_stop_at_the_largest_weights_options_accept(chattering):
                                               jerk_change_weight=0.6 * MAX_JERK_CHANGE_WEIGHT))
     out = smoother.smoothed(heavy, solve_again, None)
     assert out.extra["smoothing_raised"]["tried"] == [1.5]  # 2 x would pass the limit
+
+
+def test_the_re_solve_from_its_own_motion_may_stop_at_the_acceptable_tolerance(monkeypatch):
+    """The smoother's re-solve, run for real: only its stages get fatrop's acceptable
+    tolerance, and stopping there keeps the strict optimum and every rule.
+
+    d100-light of the population benchmark: its re-solve with 1.5 x the weights
+    took 362 iterations to fatrop's strict tolerance (session 16).
+    """
+    from liftsim.ocp.strategy import settings, stages
+    from liftsim.ocp.strategy.solve import solve
+    from liftsim.options import Options
+    from liftsim.sweep.population import population
+
+    draw = next(d for d in population(19, 101) if d.id == "d100-light")
+    subject, task, options = draw.subject(), draw.task(), Options()
+    seen: list[bool] = []
+    real_options = stages.solver_options
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs.get("acceptable", False))
+        return real_options(*args, **kwargs)
+
+    first = {"done": False}
+
+    def chatters_once(solution):  # the first answer fails, every later one passes
+        passed, first["done"] = first["done"], True
+        return SimpleNamespace(passed=passed)
+
+    monkeypatch.setattr(stages, "solver_options", spy)
+    monkeypatch.setattr(smoother, "smoothness", chatters_once)
+
+    def run() -> tuple[object, list]:
+        seen.clear()
+        first["done"] = False
+        sol = solve(subject, task, options)
+        assert sol.success, sol.summary()
+        assert sol.extra["smoothing_raised"]["factor"] == 1.5
+        assert len(seen) == len(sol.stages)
+        # the re-solve's stages only: the search's own starts stay strict
+        assert seen == [s.name.startswith("smooth") for s in sol.stages]
+        return sol, [s for s in sol.stages if s.name.startswith("smooth")]
+
+    loose, re_solve = run()
+    assert any("acceptable" in s.return_status for s in re_solve), \
+        f"the re-solve no longer needs the acceptable tolerance: {loose.summary()}"
+    monkeypatch.setattr(settings, "FATROP_ACCEPTABLE_TOLERANCE",
+                        settings.FATROP_TOLERANCE_FACTOR * options.tolerance)
+    strict, strict_re_solve = run()
+    print(f"re-solve: {sum(s.iterations for s in re_solve)} iterations against "
+          f"{sum(s.iterations for s in strict_re_solve)} strict")
+    assert loose.max_violation <= 1e-5
+    assert sum(s.iterations for s in re_solve) < sum(s.iterations for s in strict_re_solve)
+    assert loose.extra["criterion"]["objective"] == pytest.approx(
+        strict.extra["criterion"]["objective"], rel=1e-4)

@@ -192,3 +192,17 @@ def test_only_a_stage_that_ran_out_while_converging_is_continued():
     assert not stage("solver_error", "fatrop", FATROP_MAX_ITERATIONS).still_converging
     assert not stage("success", "fatrop", 0).still_converging
     assert not stage("iteration_limit", "ipopt", None, name="time-limit").still_converging
+
+
+def test_only_a_stage_that_continues_a_found_motion_gets_the_acceptable_tolerance():
+    from liftsim.ocp.strategy.settings import FATROP_ACCEPTABLE_TOLERANCE, solver_options
+    from liftsim.options import Options
+
+    options = Options()
+    loose = solver_options(options, "fatrop", warm=True, acceptable=True)
+    assert loose["fatrop.tol_acceptable"] == FATROP_ACCEPTABLE_TOLERANCE
+    # looser than the strict tolerance, held as long as fatrop's own count asks
+    assert FATROP_ACCEPTABLE_TOLERANCE > loose["fatrop.tol"]
+    assert "fatrop.tol_acceptable" not in solver_options(options, "fatrop", warm=True)
+    assert not any("acceptable_tol" in k or "tol_acceptable" in k
+                   for k in solver_options(options, "ipopt", acceptable=True))
