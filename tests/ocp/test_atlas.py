@@ -105,7 +105,8 @@ def test_the_default_solve_starts_from_the_atlas_and_meets_the_task(paper_soluti
 
 @pytest.mark.parametrize("jerk_weight", [pytest.param(30.0, marks=pytest.mark.xfail(
     strict=False, reason="issue 19: at jerk weight 30 the atlas start (lifts built at 100) "
-    "lands 2.5 % above the cold path's optimum on the paper lift (0.960 against 0.936)")),
+    "lands 1.04 % above the cold path's optimum on the paper lift (0.9460 against 0.9363 "
+    "with the polished atlas; 2.5 % before it)")),
     100.0])
 def test_the_cold_path_reaches_the_atlas_optimum_within_a_percent(paper_solution, jerk_weight):
     """Without the atlas (coarse grid, then the full one) the paper lift lands no lower than 1 %."""
