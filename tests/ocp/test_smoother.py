@@ -127,3 +127,21 @@ def test_the_re_solve_from_its_own_motion_may_stop_at_the_acceptable_tolerance(m
     assert sum(s.iterations for s in re_solve) < sum(s.iterations for s in strict_re_solve)
     assert loose.extra["criterion"]["objective"] == pytest.approx(
         strict.extra["criterion"]["objective"], rel=1e-4)
+
+
+def test_a_smoothed_answer_carries_the_users_time_limit(paper_scenario, monkeypatch):
+    """The re-solve runs in the time left, but the answer's options are the user's."""
+    from liftsim.ocp.strategy.solve import solve
+
+    first = {"done": False}
+
+    def chatters_once(solution):
+        passed, first["done"] = first["done"], True
+        return SimpleNamespace(passed=passed)
+
+    monkeypatch.setattr(smoother, "smoothness", chatters_once)
+    sc = paper_scenario
+    sol = solve(sc.subject, sc.task, replace(sc.options, intervals=25, time_limit=30.0))
+    assert sol.success and sol.extra["smoothing_raised"]["factor"] == 1.5
+    assert sol.options.time_limit == 30.0
+    assert sol.options.jerk_weight == 1.5 * sc.options.jerk_weight

@@ -151,12 +151,16 @@ def _again(subject: Subject, task: Task, options: Options, dynamics: Dynamics,
 
     What the ladder and the smoother ask of the search: no other start after
     ``guess``, no comparison with the atlas, no diagnosis when it fails, within
-    ``time_limit`` [s] (None: ``options.time_limit``).
+    ``time_limit`` [s] (None: ``options.time_limit``). The answer's options
+    carry ``options.time_limit``, the user's, not the time that was left.
     """
-    if time_limit is not None:
-        options = replace(options, time_limit=time_limit)
-    return solve_between(subject, task, options, dynamics, q0, q1, progress, guess, False,
-                         _time.perf_counter(), compare_atlas=False, diagnose_failure=False)
+    limited = options if time_limit is None else replace(options, time_limit=time_limit)
+    solution = solve_between(subject, task, limited, dynamics, q0, q1, progress, guess, False,
+                             _time.perf_counter(), compare_atlas=False,
+                             diagnose_failure=False)
+    if solution.options.time_limit == options.time_limit:
+        return solution
+    return solution.replaced(options=replace(solution.options, time_limit=options.time_limit))
 
 
 def _smoother(subject: Subject, task: Task, dynamics: Dynamics, q0: np.ndarray,
