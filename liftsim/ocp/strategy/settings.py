@@ -41,15 +41,16 @@ WARM_MU_WITH_MULTIPLIERS = 1e-6
 #: ones (d005 4.5 % lower).
 WARM_BOUND_PUSH = 0.1
 #: fatrop's acceptable tolerance (``tol_acceptable``, held for ``acceptable_iter``
-#: iterations) in a stage that continues a motion the solve has already found
-#: (a re-solve with more smoothing, a rule restored, more budgets for a start
-#: still converging, a switch round). Such stages often sat feasible to 1e-8
-#: and within 1e-5 of their final objective for 50-100 iterations while fatrop's
-#: unscaled dual infeasibility crept from 1e-5 to its 1e-6 tolerance (d100-light's
-#: smoothing re-solve: 362 iterations). Not for an atlas start's first stage: there
-#: a start that creeps is often in a poorer optimum, and stopping it early made it
-#: the answer (d164-short 49 % more effort, d128-light 15 %) where today the next
-#: start solves.
+#: iterations) in a stage that continues a motion the solve has found itself (a
+#: re-solve with more smoothing, a rule restored, and their further budgets and
+#: switch rounds). Such stages often sat feasible to 1e-8 and within 1e-5 of their
+#: final objective for 50-100 iterations while fatrop's unscaled dual
+#: infeasibility crept from 1e-5 to its 1e-6 tolerance (d100-light's smoothing
+#: re-solve: 362 iterations, now 37). Not for atlas starts: one that creeps is
+#: often in a poorer optimum, and stopping it early made it the answer (d164-short
+#: 49 % more effort, d128-light 15 %) where with the strict tolerance it runs out
+#: of budget and the next start solves. Not for the lift-time ladder either: a
+#: rung reached so was a lift time a solve from defaults did not reproduce.
 FATROP_ACCEPTABLE_TOLERANCE = 3e-5
 
 
