@@ -170,6 +170,44 @@ def test_a_lift_too_fast_to_keep_balance_is_infeasible_by_the_balance_rule(durat
     assert max(others.values()) <= 1e-6, others
 
 
+def test_a_heavy_lift_too_fast_for_balance_and_strength_names_both():
+    """d088-short (20 kg onto a 1 m table in 1.2 s): it solves without balance and
+    strength together, never without either alone, and the answer says so."""
+    from liftsim.ocp.strategy.solve import solve
+    from liftsim.options import Options
+    from liftsim.sweep.population import population
+
+    draw = next(d for d in population(19, 89) if d.id == "d088-short")
+    sol = solve(draw.subject(), draw.task(), Options(lift_time_ladder=False))
+    assert sol.status == "infeasible", sol.message
+    assert "without balance.stability and kinetic.strength the lift solves" in sol.message
+    assert sol.blocking in ("balance.stability", "kinetic.strength")
+    assert sol.violations[sol.blocking] > 1e-3
+    others = {k: v for k, v in sol.violations.items()
+              if k not in ("balance.stability", "kinetic.strength", "bounds")
+              and not k.startswith("transcription")}
+    assert max(others.values()) <= 1e-6, others
+
+
+def test_joint_families_follow_the_single_ones_and_only_with_their_rules_on(monkeypatch):
+    from types import SimpleNamespace
+
+    from liftsim.ocp.strategy import diagnosis
+    from liftsim.options import Constraints, Options
+
+    monkeypatch.setattr(diagnosis, "violations", lambda failed, params: {})
+
+    def families(constraints: Constraints) -> list[tuple[str, ...]]:
+        run = SimpleNamespace(options=Options(constraints=constraints), params=None)
+        return diagnosis.suspects(run, None)
+
+    assert families(Constraints()) == [("balance.stability",), ("kinetic.strength",),
+                                       diagnosis.BALANCE_AND_STRENGTH, diagnosis.JOINT_FAMILY]
+    assert diagnosis.BALANCE_AND_STRENGTH not in families(Constraints().without("strength"))
+    no_balance = families(Constraints().without("stability"))
+    assert not any("balance.stability" in f for f in no_balance)
+
+
 @pytest.mark.parametrize(("limit", "reserved"), [(10.0, 4.0), (2.0, 0.0), (None, None)])
 def test_the_search_leaves_the_diagnosis_its_share_of_the_time_limit(monkeypatch, limit,
                                                                      reserved):

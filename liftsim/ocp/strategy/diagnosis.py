@@ -26,13 +26,20 @@ BLOCKING_FAMILIES: tuple[tuple[str, ...], ...] = (
     ("other.cg_behind", "other.cg_above"),
 )
 #: Single families tried before a failed solve gives up naming the blocking rule;
-#: then balance and the body outline together (:data:`JOINT_FAMILY`).
+#: then balance and strength together (:data:`BALANCE_AND_STRENGTH`), then balance
+#: and the body outline (:data:`JOINT_FAMILY`).
 DIAGNOSIS_TRIES = 2
 #: Balance and the body outline left out together: a box that must pass close in
 #: front of the legs can need both (a 7.7 kg box from under a 1.28 m table in
 #: 1.7 s solved without both and with either, never with both on).
 JOINT_FAMILY = ("balance.stability", "layout.box_head", "layout.box_trunk",
                 "layout.box_thigh", "layout.box_shin")
+#: Balance and strength left out together: a heavy lift in 1.2 s (20 kg onto a
+#: 1 m table, d088-short of the population benchmark) broke strength by 57 %
+#: without balance and balance without strength, and solved in 0.1 s without both.
+#: Tried before :data:`JOINT_FAMILY`: within a 10 s limit the two lifts the
+#: benchmark had answered with no rule (d088-short, d112-light) then name one.
+BALANCE_AND_STRENGTH = ("balance.stability", "kinetic.strength")
 #: What a row's violation is measured in, by group.
 UNITS = {"balance.stability": "moment about the foot's edge / (m g H)",
          "kinetic.strength": "moment / strength - 1",
@@ -48,7 +55,8 @@ def suspects(run: StageRunner, failed: SolvedStage) -> list[tuple[str, ...]]:
     could make with a step or more strength, so it says what to change (a T =
     1.5 s paper lift solves without the balance rule and also, through the
     table top, without the table rule). Then the others, the most violated at
-    the failed answer first.
+    the failed answer first, up to :data:`DIAGNOSIS_TRIES` single families;
+    then balance with strength, and balance with the body outline.
     """
     cons = run.options.constraints
     on = [family for family in BLOCKING_FAMILIES
@@ -57,7 +65,9 @@ def suspects(run: StageRunner, failed: SolvedStage) -> list[tuple[str, ...]]:
     first = [f for f in on if f in BLOCKING_FAMILIES[:2]]
     rest = sorted((f for f in on if f not in first),
                   key=lambda family: -max(worst.get(g, 0.0) for g in family))
-    joint = [JOINT_FAMILY] if cons.stability and cons.box_thigh else []
+    joint = [BALANCE_AND_STRENGTH] if cons.stability and cons.strength else []
+    if cons.stability and cons.box_thigh:
+        joint.append(JOINT_FAMILY)
     return (first + rest)[:DIAGNOSIS_TRIES] + joint
 
 
