@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import population_runner
 from population_runner import REPO, Tree, export_revision, report, run_all, warm_up
 from population_worker import OPTIONS_ENV
 
@@ -61,6 +62,9 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
                    help="an Options field for every solve of every tree, e.g. jerk_weight=60 "
                         "(repeatable; the value is read as JSON, else as text)")
+    p.add_argument("--checker", type=Path, default=population_runner.PLAUSIBILITY,
+                   help="the independent plausibility_check.py (default: shared/tools/ "
+                        "beside the repository); the run stops if it is missing")
     p.add_argument("--report-only", type=Path, metavar="DIR",
                    help="print the report of saved results and exit")
     return p.parse_args(argv)
@@ -85,6 +89,10 @@ def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
     if args.report_only is not None:
         return _report(args.report_only)
+    if not args.checker.is_file():
+        # Without it every solved lift's verdict would read "-", which looks like a result.
+        sys.exit(f"--checker: no plausibility checker at {args.checker}; pass its path")
+    population_runner.PLAUSIBILITY = args.checker.resolve()
     names = [n.strip() for n in args.trees.split(",") if n.strip()]
     if not names or set(names) - {"new", "baseline"}:
         sys.exit(f"--trees: new and/or baseline, not {args.trees!r}")
