@@ -37,10 +37,11 @@ JOINT_FAMILY = ("balance.stability", "layout.box_head", "layout.box_trunk",
 #: Balance and strength left out together: a heavy lift in 1.2 s (20 kg onto a
 #: 1 m table, d088-short of the population benchmark) broke strength by 57 %
 #: without balance and balance without strength, and solved in 0.1 s without both.
-#: Tried before :data:`JOINT_FAMILY`, which needs more iterations when it solves.
-#: With time enough the two benchmark lifts the diagnosis had left with no rule
-#: (d088-short, d112-light) name one; at a 10 s limit the single families before
-#: it can leave it too little (docs/population.md, session 17).
+#: Tried before :data:`JOINT_FAMILY`: after it, the two benchmark lifts the
+#: diagnosis had left with no rule (d088-short, d112-light) ran out of a 10 s
+#: limit first. With time enough both now name one; at that limit the single
+#: families before it can still leave it too little (docs/population.md,
+#: session 17).
 BALANCE_AND_STRENGTH = ("balance.stability", "kinetic.strength")
 #: What a row's violation is measured in, by group.
 UNITS = {"balance.stability": "moment about the foot's edge / (m g H)",
