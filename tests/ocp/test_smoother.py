@@ -27,6 +27,23 @@ def chattering(paper_solution, monkeypatch):
     return solution, solve_again, state
 
 
+@pytest.fixture
+def first_answer_chatters(monkeypatch):
+    """Real solves whose first answer fails the smoothness check and every later one
+    passes; the returned function starts that over for the next solve."""
+    state = {"done": False}
+
+    def fake_smoothness(solution):
+        passed, state["done"] = state["done"], True
+        return SimpleNamespace(passed=passed)
+
+    monkeypatch.setattr(smoother, "smoothness", fake_smoothness)
+
+    def start_over() -> None:
+        state["done"] = False
+    return start_over
+
+
 def test_a_smooth_lift_is_returned_as_it_is(chattering):
     solution, solve_again, state = chattering
     state["smooth_at"] = 0.0
@@ -74,7 +91,8 @@ def test_raises_stop_at_the_largest_weights_options_accept(chattering):
     assert out.extra["smoothing_raised"]["tried"] == [1.5]  # 2 x would pass the limit
 
 
-def test_the_re_solve_from_its_own_motion_may_stop_at_the_acceptable_tolerance(monkeypatch):
+def test_the_re_solve_from_its_own_motion_may_stop_at_the_acceptable_tolerance(
+        monkeypatch, first_answer_chatters):
     """The smoother's re-solve, run for real: only its stages get fatrop's acceptable
     tolerance, and stopping there keeps the strict optimum and every rule.
 
@@ -95,18 +113,11 @@ def test_the_re_solve_from_its_own_motion_may_stop_at_the_acceptable_tolerance(m
         seen.append(kwargs.get("acceptable", False))
         return real_options(*args, **kwargs)
 
-    first = {"done": False}
-
-    def chatters_once(solution):  # the first answer fails, every later one passes
-        passed, first["done"] = first["done"], True
-        return SimpleNamespace(passed=passed)
-
     monkeypatch.setattr(stages, "solver_options", spy)
-    monkeypatch.setattr(smoother, "smoothness", chatters_once)
 
     def run() -> tuple[object, list]:
         seen.clear()
-        first["done"] = False
+        first_answer_chatters()
         sol = solve(subject, task, options)
         assert sol.success, sol.summary()
         assert sol.extra["smoothing_raised"]["factor"] == 1.5
@@ -129,17 +140,10 @@ def test_the_re_solve_from_its_own_motion_may_stop_at_the_acceptable_tolerance(m
         strict.extra["criterion"]["objective"], rel=1e-4)
 
 
-def test_a_smoothed_answer_carries_the_users_time_limit(paper_scenario, monkeypatch):
+def test_a_smoothed_answer_carries_the_users_time_limit(paper_scenario, first_answer_chatters):
     """The re-solve runs in the time left, but the answer's options are the user's."""
     from liftsim.ocp.strategy.solve import solve
 
-    first = {"done": False}
-
-    def chatters_once(solution):
-        passed, first["done"] = first["done"], True
-        return SimpleNamespace(passed=passed)
-
-    monkeypatch.setattr(smoother, "smoothness", chatters_once)
     sc = paper_scenario
     sol = solve(sc.subject, sc.task, replace(sc.options, intervals=25, time_limit=30.0))
     assert sol.success and sol.extra["smoothing_raised"]["factor"] == 1.5
