@@ -199,7 +199,16 @@ class Options:
             8 nearest starts reached on 12 lifts (32 % at worst), 2 with 2.
             A larger value costs about that many times the solver time; the
             atlas's own lifts are solved with 4 (:mod:`liftsim.sweep.atlas_build`)
-        lift_time_ladder: whether a lift that no start solves is tried again
+        start_processes: how many atlas starts' first budgets run at once, each
+            in a process forked from this one, where a start whose objective
+            rises above twice its start's value (heading into a poorer optimum)
+            is stopped (:mod:`liftsim.ocp.strategy.parallel_starts`); the answer
+            is still the first start, in rank order, that converges. 1: one at
+            a time, with that stop; 0: in this process, without it (as without
+            ``os.fork``, with IPOPT, or while another thread runs). Default 2,
+            for the two cores of the reference machine; a sweep with more than
+            one worker runs its cases with 1
+ that no start solves is tried again
             slower (:mod:`liftsim.ocp.strategy.lift_time`: 1.5 down to 1.0 times
             its lift time, each from the last): the infeasible answer then says
             how long the lift must take, and a ladder that reaches 1.0 solves it
@@ -227,6 +236,7 @@ class Options:
     coarse_intervals: int = 15
     atlas_starts: int = 4
     atlas_best_of: int = 1
+    start_processes: int = 2
     lift_time_ladder: bool = True
     raise_smoothing: bool = True
     verbose: bool = False
@@ -234,7 +244,8 @@ class Options:
     def __post_init__(self) -> None:
         for name, low, high in (("intervals", 4, 1000), ("samples_between_nodes", 0, 20),
                                 ("max_iterations", 1, 100000), ("coarse_intervals", 0, 500),
-                                 ("atlas_starts", 0, 10), ("atlas_best_of", 1, 10)):
+                                 ("atlas_starts", 0, 10), ("atlas_best_of", 1, 10),
+                                 ("start_processes", 0, 8)):
             object.__setattr__(self, name, check_int(f"options.{name}", getattr(self, name),
                                                      low, high))
         if 0 < self.coarse_intervals < 4:

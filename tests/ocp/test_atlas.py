@@ -354,18 +354,19 @@ def test_a_start_still_converging_gets_more_budgets_only_after_the_other_starts_
     violations = iter([0.3, 0.05, 0.2, 0.5])
     tried, continued = [], []
 
-    def first_stage(run, dynamics, lift, more):
-        assert more == 0 and not continued
-        tried.append(lift.name)
-        v = next(violations)
-        return SimpleNamespace(success=False, still_converging=v < 0.4, lift=lift.name,
-                               violation=lambda params, v=v: v)
+    def first_budgets(run, dynamics, lifts, wanted=1):
+        for lift in lifts:
+            assert not continued
+            tried.append(lift.name)
+            v = next(violations)
+            yield lift, SimpleNamespace(success=False, still_converging=v < 0.4, lift=lift.name,
+                                        violation=lambda params, v=v: v)
 
     def finished(run, stage):
         continued.append(stage.lift)
         return SimpleNamespace(success=True, still_converging=False)
 
-    monkeypatch.setattr(search_module, "warm_stages", first_stage)
+    monkeypatch.setattr(search_module.parallel_starts, "first_budgets", first_budgets)
     monkeypatch.setattr(search_module, "finished", finished)
     stage, origin = search_module._from_atlas(run, dynamics, 4)
     assert len(tried) == 4 and continued == [tried[1]]
@@ -387,14 +388,16 @@ def test_best_of_keeps_the_lowest_optimum_of_that_many_starts_that_solve(monkeyp
     outcomes = iter([1.5, None, 1.1, 1.3])
     tried = []
 
-    def first_stage(run, dynamics, lift, more):
-        tried.append(lift.name)
-        objective = next(outcomes)
-        return SimpleNamespace(success=objective is not None, still_converging=False,
-                               stats=SimpleNamespace(objective=objective),
-                               violation=lambda params: 1.0)
+    def first_budgets(run, dynamics, lifts, wanted=1):
+        for lift in lifts:
+            tried.append(lift.name)
+            objective = next(outcomes)
+            yield lift, SimpleNamespace(success=objective is not None, still_converging=False,
+                                        stats=SimpleNamespace(objective=objective),
+                                        violation=lambda params: 1.0)
 
-    monkeypatch.setattr(search_module, "warm_stages", first_stage)
+    monkeypatch.setattr(search_module.parallel_starts, "first_budgets", first_budgets)
+    monkeypatch.setattr(search_module, "finished", lambda run, stage, more=None: stage)
     stage, origin = search_module._from_atlas(run, dynamics, 4)
     assert stage.success
     assert origin["name"] == tried[expected] and origin["used"]

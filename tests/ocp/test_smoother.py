@@ -121,10 +121,12 @@ def test_the_re_solve_from_its_own_motion_may_stop_at_the_acceptable_tolerance(
         sol = solve(subject, task, options)
         assert sol.success, sol.summary()
         assert sol.extra["smoothing_raised"]["factor"] == 1.5
-        assert len(seen) == len(sol.stages)
-        # the re-solve's stages only: the search's own starts stay strict
-        assert seen == [s.name.startswith("smooth") for s in sol.stages]
-        return sol, [s for s in sol.stages if s.name.startswith("smooth")]
+        re_solve = [s for s in sol.stages if s.name.startswith("smooth")]
+        # the re-solve's stages only: the search's own starts stay strict (a start
+        # run beside the first and killed unread is prepared but not recorded)
+        k = len(re_solve)
+        assert k and seen[-k:] == [True] * k and not any(seen[:-k])
+        return sol, re_solve
 
     loose, re_solve = run()
     assert any("acceptable" in s.return_status for s in re_solve), \

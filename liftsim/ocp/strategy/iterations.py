@@ -110,22 +110,32 @@ class FatropReport:
     any other text is written on. Output of other threads during the solve
     passes through the same filter.
 
+    A stage run in a forked process (:mod:`liftsim.ocp.backend.forked`) prints
+    into a pipe; its text is handed to :meth:`feed` instead, outside any
+    context.
+
     Args:
         stage: the stage's name in the progress lines
         progress: called with one line per iteration, or None
         echo: write fatrop's own output on as well
+        on_row: called with (iteration, objective, restoration) for every row
+            of the table, or None
     """
 
-    def __init__(self, stage: str, progress: Progress | None, echo: bool = False) -> None:
-        self.stage, self.progress, self.echo = stage, progress, echo
+    def __init__(self, stage: str, progress: Progress | None, echo: bool = False,
+                 on_row: Callable[[int, float, bool], None] | None = None) -> None:
+        self.stage, self.progress, self.echo, self.on_row = stage, progress, echo, on_row
         self.iterations = 0
         self._pending = ""
         self._in_banner = self._in_timers = False
         self._stream: TextIO | None = None
+        #: whether this report stands in for sys.stdout (inside its context)
+        self._standing_in = False
 
     # -- context --------------------------------------------------------------------
     def __enter__(self) -> FatropReport:
         self._stream, sys.stdout = sys.stdout, self  # type: ignore[assignment]
+        self._standing_in = True
         return self
 
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None,
@@ -135,6 +145,18 @@ class FatropReport:
             self._pending = ""
         sys.stdout = self._stream  # type: ignore[assignment]
         self._stream = None
+        self._standing_in = False
+
+    def feed(self, text: str) -> None:
+        """Text printed elsewhere (a forked process): sorted as :meth:`write` sorts it."""
+        self._stream = sys.stdout if self._stream is None else self._stream
+        self.write(text)
+
+    def close(self) -> None:
+        """The end of fed text: a last line without its newline is sorted too."""
+        if self._pending:
+            self._line(self._pending)
+            self._pending = ""
 
     # -- the file interface fatrop's output arrives through -----------------------------
     def write(self, text: str) -> int:
@@ -174,15 +196,22 @@ class FatropReport:
         row = _ROW.match(line)
         if row is not None:
             self.iterations += 1
+            iteration, objective = int(row.group(1)), float(row.group(3))
+            restoration = bool(row.group(2))
             if self.progress is not None:
-                # A progress that prints (progress=print) must reach the real stream,
-                # not come back into this one halfway through a write.
-                sys.stdout = self._stream  # type: ignore[assignment]
-                try:
-                    self.progress(progress_line(self.stage, int(row.group(1)),
-                                                float(row.group(3)), bool(row.group(2))))
-                finally:
-                    sys.stdout = self  # type: ignore[assignment]
+                line = progress_line(self.stage, iteration, objective, restoration)
+                if self._standing_in:
+                    # A progress that prints (progress=print) must reach the real stream,
+                    # not come back into this one halfway through a write.
+                    sys.stdout = self._stream  # type: ignore[assignment]
+                    try:
+                        self.progress(line)
+                    finally:
+                        sys.stdout = self  # type: ignore[assignment]
+                else:
+                    self.progress(line)
+            if self.on_row is not None:
+                self.on_row(iteration, objective, restoration)
             return True
         if text.startswith("operation") and "time (s)" in text:
             self._in_timers = True

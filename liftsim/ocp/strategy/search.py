@@ -12,6 +12,7 @@ lift-time ladder, the smoother) re-enters here with a known motion.
 from __future__ import annotations
 
 import time as _time
+from contextlib import closing
 from dataclasses import replace
 
 import numpy as np
@@ -20,7 +21,7 @@ from liftsim.body.dynamics import Dynamics
 from liftsim.ocp.formulation.multipliers import sensitivity
 from liftsim.ocp.formulation.parameters import parameter_vector, unpack_params
 from liftsim.ocp.formulation.preflight import check_body_clearance, parameter_values
-from liftsim.ocp.strategy import starts
+from liftsim.ocp.strategy import parallel_starts, starts
 from liftsim.ocp.strategy.assemble import assemble
 from liftsim.ocp.strategy.cold import cold_stages
 from liftsim.ocp.strategy.diagnosis import diagnose
@@ -100,21 +101,25 @@ def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
     converging = []
     best = starts.best_starts(run, dynamics, problem, max(count, starts.SCREENED_STARTS))
     solved: list[tuple[SolvedStage, dict]] = []
-    for lift, dist, excess in best[:count]:
-        if run.out_of_time():
-            break
-        stage = warm_stages(run, dynamics, lift, more=0)
-        origin["tried"].append(lift.name)
-        record = dict(origin, name=lift.name, distance=round(dist, 3), used=stage.success,
-                      start_violation=round(excess, 4))
-        if stage.success:
-            solved.append((stage, record))
-            if len(solved) >= run.options.atlas_best_of:
-                break
-            continue
-        origin = record
-        if stage.still_converging:
-            converging.append((stage.violation(run.params), lift, dist, excess, stage))
+    ranks = {id(lift): (dist, excess) for lift, dist, excess in best[:count]}
+    lifts = [lift for lift, _, _ in best[:count]]
+    wanted = run.options.atlas_best_of
+    with closing(parallel_starts.first_budgets(run, dynamics, lifts, wanted)) as budgets:
+        for lift, first in budgets:
+            # a start that converged gets its switch rounds
+            stage = finished(run, first, more=0) if first.success else first
+            dist, excess = ranks[id(lift)]
+            origin["tried"].append(lift.name)
+            record = dict(origin, name=lift.name, distance=round(dist, 3), used=stage.success,
+                          start_violation=round(excess, 4))
+            if stage.success:
+                solved.append((stage, record))
+                if len(solved) >= wanted:
+                    break
+                continue
+            origin = record
+            if stage.still_converging:
+                converging.append((stage.violation(run.params), lift, dist, excess, stage))
     if solved:
         # Each record shares origin's "tried" list, so it names every start tried.
         return min(solved, key=lambda s: s[0].stats.objective)

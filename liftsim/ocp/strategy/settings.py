@@ -97,8 +97,7 @@ def iterations(stats: dict) -> int:
 
 def solver_options(options: Options, solver: str, warm: bool = False,
                    callback: Any = None, time_limit: float | None = None,
-                   multipliers: bool = False, log_iterations: bool = False,
-                   acceptable: bool = False) -> dict:
+                   multipliers: bool = False, acceptable: bool = False) -> dict:
     """The CasADi/solver option dictionary of one stage.
 
     Args:
@@ -109,8 +108,6 @@ def solver_options(options: Options, solver: str, warm: bool = False,
         callback: a ``casadi.Callback`` called every iteration, or None
         time_limit: wall time left for this stage [s], or None (IPOPT only:
             fatrop takes none)
-        log_iterations: fatrop prints its iteration table, for
-            :class:`~liftsim.ocp.strategy.iterations.FatropReport`
         acceptable: fatrop may stop at :data:`FATROP_ACCEPTABLE_TOLERANCE` (the
             stage continues a motion already found)
     """
@@ -140,8 +137,11 @@ def solver_options(options: Options, solver: str, warm: bool = False,
         return opts
     if solver == "fatrop":
         opts.update({
-            # 5 is the only level that prints the iteration table
-            "fatrop.print_level": 5 if options.verbose or log_iterations else 0,
+            # Always 5, the only level that prints the iteration table, which
+            # FatropReport reads (and drops unless asked to echo it). fatrop's
+            # print level outlives the solver that set it: after one nlpsol at 5,
+            # another built at 0 printed its table too.
+            "fatrop.print_level": 5,
             "fatrop.max_iter": options.max_iterations,
             "fatrop.tol": FATROP_TOLERANCE_FACTOR * options.tolerance,
             "fatrop.acceptable_iter": 5,

@@ -12,6 +12,7 @@ import time as _time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -96,6 +97,40 @@ class SolvedStage:
     def ipopt_may_help(self) -> bool:
         """Whether the stage failed with fatrop and IPOPT has not tried it yet."""
         return not self.success and self.solver == "fatrop" and self.start is not None
+
+
+@dataclass(frozen=True)
+class StageCall:
+    """A stage ready to run: its solver, built, and the solver's arguments.
+
+    Attributes:
+        name: the stage's name in the statistics
+        problem: the NLP
+        solver_name: ``"fatrop"`` or ``"ipopt"``
+        solver: the ``nlpsol``
+        args: its call arguments (start, parameters, bounds)
+        schedule: the mode schedule (mode form), or None
+        bounds: (lbx, ubx, lbg, ubg)
+        w0: the initial guess, before clipping to the bounds
+        warm: as :meth:`StageRunner.run` takes it
+        max_iterations: the stage's iteration limit
+        build: the set-up time [s] its statistics carry
+        callback: IPOPT's iteration callback, kept alive here while the solver
+            runs (CasADi holds no reference to it)
+    """
+
+    name: str
+    problem: StageProblem
+    solver_name: str
+    solver: ca.Function
+    args: dict
+    schedule: dict | None
+    bounds: tuple
+    w0: np.ndarray
+    warm: tuple | bool
+    max_iterations: int
+    build: float
+    callback: Any = None
 
 
 #: fatrop's cost per iteration and interval before one is measured [s]: about
@@ -253,6 +288,17 @@ class StageRunner:
                 may stop at its acceptable tolerance
                 (:data:`~liftsim.ocp.strategy.settings.FATROP_ACCEPTABLE_TOLERANCE`)
         """
+        solver = solver or self.options.solver
+        result = self._solve(name, problem, solver, w0, warm, schedule,
+                             self.stage_bounds(problem, schedule, relax), max_iterations,
+                             acceptable)
+        if fallback and result.ipopt_may_help and not self.out_of_time():
+            result = self.ipopt_retry(result)
+        return result
+
+    def stage_bounds(self, problem: StageProblem, schedule: dict | None,
+                     relax: tuple[str, ...] = ()) -> tuple[np.ndarray, ...]:
+        """(lbx, ubx, lbg, ubg) of a stage, with the rows of the groups in ``relax`` free."""
         lbx, ubx = problem.variable_bounds(self.limits, self.q0, self.q1, self.use)
         lbg, ubg = problem.bounds(self.subject, schedule)
         if relax:
@@ -260,12 +306,7 @@ class StageRunner:
             for group in relax:
                 if group in slices:
                     lbg[slices[group]], ubg[slices[group]] = -np.inf, np.inf
-        solver = solver or self.options.solver
-        result = self._solve(name, problem, solver, w0, warm, schedule, (lbx, ubx, lbg, ubg),
-                             max_iterations, acceptable)
-        if fallback and result.ipopt_may_help and not self.out_of_time():
-            result = self.ipopt_retry(result)
-        return result
+        return lbx, ubx, lbg, ubg
 
     def ipopt_retry(self, failed: SolvedStage, max_iterations: int | None = None) -> SolvedStage:
         """A stage fatrop failed, solved again by IPOPT from the same start.
@@ -282,6 +323,28 @@ class StageRunner:
     def _solve(self, name: str, problem: StageProblem, solver_name: str, w0: np.ndarray,
                warm: tuple | bool, schedule: dict | None, bnds: tuple,
                max_iterations: int | None = None, acceptable: bool = False) -> SolvedStage:
+        call = self.prepare(name, problem, solver_name, w0, warm, schedule, bnds,
+                            max_iterations, acceptable)
+        start = _time.perf_counter()
+        if solver_name == "fatrop":
+            with FatropReport(name, self.progress, echo=self.options.verbose):
+                sol = call.solver(**call.args)
+        else:
+            sol = call.solver(**call.args)
+        elapsed = _time.perf_counter() - start
+        return self.record(call, sol, call.solver.stats(), elapsed)
+
+    def prepare(self, name: str, problem: StageProblem, solver_name: str, w0: np.ndarray,
+                warm: tuple | bool, schedule: dict | None, bnds: tuple,
+                max_iterations: int | None = None, acceptable: bool = False) -> StageCall:
+        """A stage's solver and arguments, built (or taken from the cache) and not yet run.
+
+        Args:
+            name, problem, w0, warm, schedule, max_iterations, acceptable: as
+                :meth:`run` takes them
+            solver_name: ``"fatrop"`` or ``"ipopt"``
+            bnds: (lbx, ubx, lbg, ubg)
+        """
         lbx, ubx, lbg, ubg = bnds
         options = self.options
         if solver_name == "fatrop":
@@ -296,7 +359,6 @@ class StageRunner:
         multipliers = isinstance(warm, tuple) and solver_name == "ipopt"
         opts = solver_options(options, solver_name, warm=warm is not False,
                               callback=callback, time_limit=left, multipliers=multipliers,
-                              log_iterations=self.progress is not None,
                               acceptable=acceptable)
         start = _time.perf_counter()
         if callback is None:
@@ -310,33 +372,71 @@ class StageRunner:
                 "lbg": lbg, "ubg": ubg}
         if multipliers:
             args["lam_g0"], args["lam_x0"] = warm
-        start = _time.perf_counter()
-        if solver_name == "fatrop" and self.progress is not None:
-            with FatropReport(name, self.progress, echo=options.verbose):
-                sol = solver(**args)
-        else:
-            sol = solver(**args)
-        elapsed = _time.perf_counter() - start
-        raw = solver.stats()
-        if solver_name == "fatrop":
+        return StageCall(name, problem, solver_name, solver, args, schedule, bnds, w0, warm,
+                         options.max_iterations, build, callback)
+
+    def record(self, call: StageCall, sol: dict, raw: dict, elapsed: float,
+               counted: float | None = None) -> SolvedStage:
+        """The solved stage of ``call``, its statistics recorded.
+
+        Args:
+            call: the stage as :meth:`prepare` made it
+            sol: the solver's outputs (``x``, ``f``, ``lam_g``, ``lam_x``)
+            raw: the solver's ``stats()``
+            elapsed: the call's wall time [s]
+            counted: the wall time the statistics count for it [s], when not all
+                of ``elapsed`` (a stage that ran beside another); default ``elapsed``
+        """
+        problem = call.problem
+        lbx, ubx, lbg, ubg = call.bounds
+        if call.solver_name == "fatrop":
             self._measured(problem, elapsed, iterations(raw))
-        status, message = status_of(raw, options.max_iterations)
+        status, message = status_of(raw, call.max_iterations)
         w = np.array(sol["x"]).ravel()
         if (status == "success"
                 and largest_violation(problem, w, self.params, lbx, ubx, lbg, ubg) > 1e-5):
             status, message = "solver_error", message + " (but constraints violated)"
-        stats = StageStats(name=name, return_status=message, status=status,
-                           iterations=iterations(raw), solve_time_s=elapsed,
-                           build_time_s=build, objective=float(sol["f"]),
+        stats = StageStats(name=call.name, return_status=message, status=status,
+                           iterations=iterations(raw),
+                           solve_time_s=elapsed if counted is None else counted,
+                           build_time_s=call.build, objective=float(sol["f"]),
                            variables=problem.nw, constraints=problem.ng)
         self.stats.append(stats)
+        self._report_end(stats)
+        return SolvedStage(problem, call.schedule, w, np.array(sol["lam_g"]).ravel(),
+                           np.array(sol["lam_x"]).ravel(), lbx, ubx, lbg, ubg, stats,
+                           solver=call.solver_name, start=(call.w0, call.warm),
+                           flag=raw["fatrop"].get("return_flag") if "fatrop" in raw else None)
+
+    def stopped(self, call: StageCall, reason: str, count: int, objective: float,
+                counted: float) -> SolvedStage:
+        """A stage stopped from outside before its solver ended (no answer of its own).
+
+        Its answer is its start; its status ``solver_error``, with ``reason``.
+
+        Args:
+            call: the stage as :meth:`prepare` made it
+            reason: why it was stopped
+            count: iterations it had run
+            objective: its objective at the last of them
+            counted: the wall time the statistics count for it [s]
+        """
+        problem = call.problem
+        lbx, ubx, lbg, ubg = call.bounds
+        stats = StageStats(name=call.name, return_status=reason, status="solver_error",
+                           iterations=count, solve_time_s=counted, build_time_s=call.build,
+                           objective=objective, variables=problem.nw, constraints=problem.ng)
+        self.stats.append(stats)
+        self._report_end(stats)
+        return SolvedStage(problem, call.schedule, call.args["x0"], np.zeros(problem.ng),
+                           np.zeros(problem.nw), lbx, ubx, lbg, ubg, stats,
+                           solver=call.solver_name, start=(call.w0, call.warm))
+
+    def _report_end(self, stats: StageStats) -> None:
         if self.progress is not None:
-            self.progress(f"stage {name}: {status} ({message}) in {stats.iterations} "
-                          f"iterations, {elapsed:.2f} s, objective {stats.objective:.4f}")
-        return SolvedStage(problem, schedule, w, np.array(sol["lam_g"]).ravel(),
-                     np.array(sol["lam_x"]).ravel(), lbx, ubx, lbg, ubg, stats,
-                     solver=solver_name, start=(w0, warm),
-                     flag=raw["fatrop"].get("return_flag") if "fatrop" in raw else None)
+            self.progress(f"stage {stats.name}: {stats.status} ({stats.return_status}) in "
+                          f"{stats.iterations} iterations, {stats.solve_time_s:.2f} s, "
+                          f"objective {stats.objective:.4f}")
 
 
 def largest_violation(problem: StageProblem, w: np.ndarray, params: np.ndarray,

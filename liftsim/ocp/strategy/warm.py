@@ -15,6 +15,7 @@ import numpy as np
 
 from liftsim.body.dynamics import Dynamics
 from liftsim.ocp.formulation import schedule as sched
+from liftsim.ocp.formulation.problem import StageProblem
 from liftsim.ocp.formulation.rules import Structure
 from liftsim.ocp.strategy import atlas, starts
 from liftsim.ocp.strategy.stages import SolvedStage, StageRunner
@@ -105,13 +106,24 @@ def warm_stages(run: StageRunner, dynamics: Dynamics,
             return run.run("warm", problem, previous.w, previous.schedule,
                            warm=(previous.lam_g, previous.lam_x), solver="ipopt",
                            fallback=False, max_iterations=budget)
-    problem = run.problem(dynamics, structure_for(o, t, s, "modes"))
-    w = problem.pack(*starts.motion_of(guess, run), run.params)
-    schedule = sched.from_values(sched.alternatives(problem, w, run.params))
+    problem, w, schedule = first_stage(run, dynamics, guess)
     name = name if not relax else "without-" + "+".join(relax)
     stage = run.run(name, problem, w, schedule, warm=True, fallback=False,
                     max_iterations=budget, relax=relax, acceptable=acceptable)
     return finished(run, stage, relax, more, acceptable)
+
+
+def first_stage(run: StageRunner, dynamics: Dynamics,
+                guess: Solution | atlas.AtlasLift | StartMotion
+                ) -> tuple[StageProblem, np.ndarray, dict]:
+    """The first warm stage of a known motion: the mode form, the start and its schedule.
+
+    The motion is stretched to this lift time and bent to this task's end
+    postures; the schedule is read off it.
+    """
+    problem = run.problem(dynamics, structure_for(run.options, run.task, run.subject, "modes"))
+    w = problem.pack(*starts.motion_of(guess, run), run.params)
+    return problem, w, sched.from_values(sched.alternatives(problem, w, run.params))
 
 
 def finished(run: StageRunner, stage: SolvedStage, relax: tuple[str, ...] = (),

@@ -1,0 +1,169 @@
+"""One solver call in a forked process of its own, its printed lines sent back as they come.
+
+fatrop takes no iteration callback and cannot be interrupted: an exception
+raised from the stream its table is printed to is swallowed, and CasADi's
+fatrop interface never checks for signals. A stage heading into a poorer
+optimum therefore runs its whole iteration budget when it runs in this
+process. Forked from this process, with its solver already built, a call runs
+in a child that shares every loaded kernel; the child's Python ``sys.stdout``
+(through which CasADi prints fatrop's table) becomes a pipe, so the parent
+reads the table row by row while the child works and can kill it between two
+rows. A fork of a 180 MB liftsim process costs 4-5 ms.
+
+:func:`usable` says whether forking is safe here: on a platform with
+``os.fork`` and with no other thread running (a thread holding a lock at the
+fork, such as the background kernel build's, would leave it held in the
+child for ever).
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import sys
+import threading
+import time as _time
+from collections.abc import Callable, Iterable
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+#: Message kinds on a child's pipe: a piece of printed text, the call's result.
+_TEXT, _RESULT, _ERROR = b"T", b"R", b"E"
+
+
+def usable() -> bool:
+    """Whether a call may run in a forked child here (``os.fork``, no other thread)."""
+    return hasattr(os, "fork") and threading.active_count() == 1
+
+
+class _PipeStream:
+    """The child's ``sys.stdout``: text goes to the parent a whole line at a time.
+
+    CasADi writes fatrop's table in pieces of a few characters (1600 writes
+    for 24 iterations); one message per line keeps the parent's wake-ups to
+    one per row.
+    """
+
+    def __init__(self, conn: Connection) -> None:
+        self._conn = conn
+        self._pieces: list[str] = []
+
+    def write(self, text: str) -> int:
+        self._pieces.append(text)
+        if "\n" in text:
+            self.flush()
+        return len(text)
+
+    def flush(self) -> None:
+        """Send what was written since the last line went."""
+        if self._pieces:
+            text, self._pieces = "".join(self._pieces), []
+            self._conn.send_bytes(_TEXT + text.encode("utf-8", "replace"))
+
+    def isatty(self) -> bool:
+        return False
+
+
+class Child:
+    """A call running in a forked child; the parent reads its text and result.
+
+    Args:
+        call: what the child runs; its return value must pickle
+    """
+
+    def __init__(self, call: Callable[[], Any]) -> None:
+        read, write = os.pipe()
+        for stream in (sys.stdout, sys.stderr):
+            stream.flush()  # or the child would print the parent's buffered text again
+        self.started = _time.perf_counter()
+        pid = os.fork()
+        if pid == 0:  # the child: never returns
+            os.close(read)
+            _serve(Connection(write, readable=False), call)
+        os.close(write)
+        self.pid = pid
+        self.connection = Connection(read, writable=False)
+        self.ended: float | None = None
+
+    def read(self) -> tuple[str, Any] | None:
+        """The next message, once :func:`ready` has named this child.
+
+        Returns:
+            ``("text", str)``, ``("result", value)``, or None when the child
+            ended without a result (it was killed, or died).
+
+        Raises:
+            RuntimeError: the call raised in the child (its message)
+        """
+        try:
+            message = self.connection.recv_bytes()
+        except (EOFError, OSError):
+            self._reap()
+            return None
+        kind, body = message[:1], message[1:]
+        if kind == _TEXT:
+            return "text", body.decode("utf-8", "replace")
+        self._reap()
+        if kind == _ERROR:
+            raise RuntimeError(f"the forked solver call failed: {body.decode()}")
+        return "result", pickle.loads(body)
+
+    def kill(self) -> None:
+        """End the child now (its result, if any, is dropped)."""
+        if self.ended is None:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            self._reap()
+
+    def _reap(self) -> None:
+        if self.ended is None:
+            self.ended = _time.perf_counter()
+            self.connection.close()
+            # Reaped later: a child's exit (unmapping a copy of 180 MB) takes
+            # milliseconds the parent need not wait for.
+            _unreaped.append(self.pid)
+            collect()
+
+
+#: Children that ended and are not yet waited for.
+_unreaped: list[int] = []
+
+
+def collect(block: bool = False) -> None:
+    """Wait for the children that ended (without blocking unless ``block``)."""
+    for pid in list(_unreaped):
+        try:
+            done, _ = os.waitpid(pid, 0 if block else os.WNOHANG)
+        except ChildProcessError:
+            done = pid
+        if done:
+            _unreaped.remove(pid)
+
+
+def ready(children: Iterable[Child], timeout: float | None = None) -> list[Child]:
+    """The children with a message waiting (or ended), within ``timeout`` [s]."""
+    by_connection = {child.connection: child for child in children}
+    return [by_connection[c] for c in wait(list(by_connection), timeout)]
+
+
+def _serve(conn: Connection, call: Callable[[], Any]) -> None:
+    """The child's whole life: run ``call`` with stdout to the pipe, send the result, exit."""
+    code = 0
+    try:
+        stream = _PipeStream(conn)
+        sys.stdout = stream  # type: ignore[assignment]
+        result = call()
+        stream.flush()
+        conn.send_bytes(_RESULT + pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL))
+    except BaseException as error:  # noqa: BLE001 - everything must reach the parent
+        code = 1
+        try:
+            conn.send_bytes(_ERROR + f"{type(error).__name__}: {error}".encode())
+        except OSError:
+            pass
+    finally:
+        # No atexit handlers, no flushing of the parent's copied buffers.
+        os._exit(code)

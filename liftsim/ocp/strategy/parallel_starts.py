@@ -1,0 +1,213 @@
+"""The atlas starts' first budgets: several at once, each in a forked process, each watched.
+
+A solve tries its ranked atlas starts in turn until one converges
+(:func:`liftsim.ocp.strategy.search._from_atlas`). Across the population
+benchmark the starts that failed ran their whole 121-iteration budget, and
+the slowest solved lifts spent most of their time so, before the next start
+converged in 31-60 iterations. Two things shorten that, and neither changes
+which start answers nor its iterates:
+
+* **A start heading into a poorer optimum is stopped.** On the iteration
+  tables of every first budget of the benchmark (session 17's trace, 144
+  that converged and 84 that did not), no start that converged ever had an
+  objective above 1.62 times its start's (:data:`POORER_OPTIMUM`), while 23
+  of the failing ones passed twice their start's, after 12-65 iterations,
+  and never came back within their budget. fatrop cannot be stopped from
+  within this process, so each first budget runs in a child forked from it
+  (:mod:`liftsim.ocp.backend.forked`), whose iteration table the parent reads
+  row by row, and which it kills when the rule says so.
+* **The next start runs beside it.** With ``Options.start_processes`` = 2 the
+  second-ranked start runs on the second core while the first does. The
+  answer is still the first start, in rank order, that converges: a later
+  start's stage waits until every start before it has failed, and is killed,
+  unread, once one before it converged.
+
+Each stage's statistics count the wall time it added to the solve (a stage
+that ran beside the one before it counts only its time after that one
+ended), so the stages' times still add up to the solve's. A stage killed
+unread is not in the statistics at all.
+
+Without ``os.fork``, with another thread running (the background kernel
+build), with IPOPT as the solver or with ``start_processes`` = 0, the first
+budgets run in this process one after another, without the stop.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from liftsim.body.dynamics import Dynamics
+from liftsim.ocp.backend import forked
+from liftsim.ocp.strategy import warm
+from liftsim.ocp.strategy.atlas import AtlasLift
+from liftsim.ocp.strategy.iterations import FatropReport
+from liftsim.ocp.strategy.stages import SolvedStage, StageCall, StageRunner
+
+#: A first budget whose objective rises above this many times its value at the
+#: start is heading into a poorer optimum and is stopped. The highest ratio a
+#: converging start reached on the benchmark's tables was 1.62 (d038, at
+#: iterations 6-10); failing starts rose to 1.7-13.
+POORER_OPTIMUM = 2.0
+#: The rule applies from this iteration on: the first steps of a start far from
+#: feasibility may raise the objective before the motion settles.
+WATCH_FROM = 10
+#: The next start is launched beside the running ones only once the last of
+#: them has run this many iterations: half of all lifts converge from their
+#: first start within 22, and a fork and the copies it makes cost 10-20 ms.
+SPARE_AFTER = 20
+
+
+@dataclass
+class _Running:
+    """A first budget in a forked child, and what the parent has read of it."""
+
+    lift: AtlasLift
+    call: StageCall
+    child: forked.Child
+    report: FatropReport
+    start_objective: float | None = None
+    last_objective: float = float("nan")
+    #: (sol, stats, elapsed) from the child, once it answered
+    result: tuple[dict, dict, float] | None = None
+    #: why the parent stopped it, once it did
+    stopped: str | None = None
+    rows: int = 0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def done(self) -> bool:
+        return self.result is not None or self.stopped is not None
+
+    def watch(self, iteration: int, objective: float, restoration: bool) -> None:
+        """One row of the child's table: stop it when it heads into a poorer optimum."""
+        self.rows += 1
+        self.last_objective = objective
+        if restoration or self.stopped is not None:
+            return
+        if self.start_objective is None:
+            self.start_objective = objective
+            return
+        f0 = self.start_objective
+        if iteration >= WATCH_FROM and f0 > 0 and objective > POORER_OPTIMUM * f0:
+            self.child.kill()
+            self.stopped = (f"stopped: objective {objective / f0:.2f} x its start's at "
+                            f"iteration {iteration}, heading into a poorer optimum")
+
+
+def first_budgets(run: StageRunner, dynamics: Dynamics, lifts: Sequence[AtlasLift],
+                  wanted: int = 1) -> Iterator[tuple[AtlasLift, SolvedStage]]:
+    """Each atlas start's first warm stage, in the order of ``lifts``.
+
+    Args:
+        run: the solve's stage runner
+        dynamics: the body
+        lifts: the ranked starts
+        wanted: how many converged stages the caller needs: once that many have
+            been yielded, the others still running are killed first
+
+    Yields:
+        (start, its first stage), in rank order, until the starts are
+        exhausted, the caller stops, or the time is up.
+    """
+    processes = run.options.start_processes
+    if processes == 0 or run.options.solver != "fatrop" or not forked.usable():
+        for lift in lifts:
+            if run.out_of_time():
+                return
+            problem, w, schedule = warm.first_stage(run, dynamics, lift)
+            yield lift, run.run("warm", problem, w, schedule, warm=True, fallback=False,
+                                max_iterations=warm.warm_iteration_budget(run.options.intervals))
+        return
+    yield from _forked(run, dynamics, list(lifts), processes, wanted)
+
+
+def _forked(run: StageRunner, dynamics: Dynamics, queue: list[AtlasLift], processes: int,
+            wanted: int) -> Iterator[tuple[AtlasLift, SolvedStage]]:
+    running: list[_Running] = []
+    counted_until = _time.perf_counter()
+    converged = 0
+    try:
+        while True:
+            while queue and not run.out_of_time() and _room(running, processes):
+                running.append(_launch(run, dynamics, queue.pop(0)))
+            if not running:
+                return
+            head = running[0]
+            if not head.done:
+                _read(running)
+                continue
+            running.pop(0)
+            ended = head.child.ended or _time.perf_counter()
+            counted = max(0.0, ended - max(head.child.started, counted_until))
+            counted_until = max(counted_until, ended)
+            stage = _stage(run, head, ended, counted)
+            if stage.success:
+                converged += 1
+                if converged >= wanted:
+                    for other in running:
+                        other.child.kill()
+                    running.clear()
+                    queue.clear()
+            yield head.lift, stage
+    finally:
+        for other in running:
+            other.child.kill()
+        forked.collect()
+
+
+def _room(running: list[_Running], processes: int) -> bool:
+    """Whether the next start may be launched now."""
+    active = [r for r in running if not r.done]
+    return len(active) < processes and (not active or active[-1].rows >= SPARE_AFTER)
+
+
+def _launch(run: StageRunner, dynamics: Dynamics, lift: AtlasLift) -> _Running:
+    problem, w, schedule = warm.first_stage(run, dynamics, lift)
+    call = run.prepare("warm", problem, "fatrop", w, True, schedule,
+                       run.stage_bounds(problem, schedule),
+                       warm.warm_iteration_budget(run.options.intervals))
+    child = forked.Child(lambda: _solve(call))
+    report = FatropReport("warm", run.progress, echo=run.options.verbose)
+    entry = _Running(lift, call, child, report)
+    report.on_row = entry.watch
+    return entry
+
+
+def _solve(call: StageCall) -> tuple[dict, dict, float]:
+    """The child's work: the stage's solver call, its outputs as arrays."""
+    start = _time.perf_counter()
+    sol = call.solver(**call.args)
+    elapsed = _time.perf_counter() - start
+    return ({k: np.array(sol[k]).ravel() for k in ("x", "lam_g", "lam_x")}
+            | {"f": float(sol["f"])},
+            call.solver.stats(), elapsed)
+
+
+def _read(running: list[_Running]) -> None:
+    """Take the messages waiting from the children still running (blocks for one)."""
+    active = {r.child: r for r in running if not r.done}
+    for child in forked.ready(active):
+        entry = active[child]
+        message = child.read()
+        if message is None:  # killed by the watch, or died
+            entry.report.close()
+            if entry.stopped is None:
+                entry.stopped = "stopped: the forked solver process ended without an answer"
+        elif message[0] == "text":
+            entry.report.feed(message[1])
+        else:
+            entry.report.close()
+            entry.result = message[1]
+
+
+def _stage(run: StageRunner, entry: _Running, ended: float, counted: float) -> SolvedStage:
+    if entry.result is not None:
+        sol, raw, elapsed = entry.result
+        return run.record(entry.call, sol, raw, elapsed, counted=counted)
+    return run.stopped(entry.call, entry.stopped or "stopped", entry.rows,
+                       entry.last_objective, counted)
