@@ -208,7 +208,7 @@ class Options:
             ``os.fork``, with IPOPT, or while another thread runs). Default 2,
             for the two cores of the reference machine; a sweep with more than
             one worker runs its cases with 1
- that no start solves is tried again
+        lift_time_ladder: whether a lift that no start solves is tried again
             slower (:mod:`liftsim.ocp.strategy.lift_time`: 1.5 down to 1.0 times
             its lift time, each from the last): the infeasible answer then says
             how long the lift must take, and a ladder that reaches 1.0 solves it

@@ -340,10 +340,15 @@ class StageRunner:
         """A stage's solver and arguments, built (or taken from the cache) and not yet run.
 
         Args:
-            name, problem, w0, warm, schedule, max_iterations, acceptable: as
-                :meth:`run` takes them
+            name: the stage's name in the statistics
+            problem: the NLP
             solver_name: ``"fatrop"`` or ``"ipopt"``
+            w0: the initial guess
+            warm: as :meth:`run` takes it
+            schedule: the mode schedule (mode form), or None
             bnds: (lbx, ubx, lbg, ubg)
+            max_iterations: a smaller iteration limit than the options', or None
+            acceptable: fatrop may stop at its acceptable tolerance
         """
         lbx, ubx, lbg, ubg = bnds
         options = self.options
