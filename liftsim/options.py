@@ -205,9 +205,10 @@ class Options:
             is stopped (:mod:`liftsim.ocp.strategy.parallel_starts`); the answer
             is still the first start, in rank order, that converges. 1: one at
             a time, with that stop; 0: in this process, without it (as without
-            ``os.fork``, with IPOPT, or while another thread runs). Default 2,
-            for the two cores of the reference machine; a sweep with more than
-            one worker runs its cases with 1
+            ``os.fork``, with IPOPT, or while another thread runs: a sweep's
+            worker processes and a Jupyter kernel run threads, so their starts
+            run in process). Default 2, for the two cores of the reference
+            machine
         lift_time_ladder: whether a lift that no start solves is tried again
             slower (:mod:`liftsim.ocp.strategy.lift_time`: 1.5 down to 1.0 times
             its lift time, each from the last): the infeasible answer then says

@@ -20,16 +20,36 @@ from __future__ import annotations
 
 import os
 import pickle
+import select
 import signal
+import struct
 import sys
 import threading
 import time as _time
 from collections.abc import Callable, Iterable
-from multiprocessing.connection import Connection, wait
 from typing import Any
 
 #: Message kinds on a child's pipe: a piece of printed text, the call's result.
 _TEXT, _RESULT, _ERROR = b"T", b"R", b"E"
+#: A message's header: its kind and the length of its body.
+_HEADER = struct.Struct(">cQ")
+
+
+def _send(fd: int, kind: bytes, body: bytes) -> None:
+    data = memoryview(_HEADER.pack(kind, len(body)) + body)
+    while data:
+        data = data[os.write(fd, data):]
+
+
+def _read_exactly(fd: int, size: int) -> bytes:
+    chunks, left = [], size
+    while left:
+        chunk = os.read(fd, left)
+        if not chunk:
+            raise EOFError
+        chunks.append(chunk)
+        left -= len(chunk)
+    return b"".join(chunks)
 
 
 def usable() -> bool:
@@ -45,8 +65,8 @@ class _PipeStream:
     one per row.
     """
 
-    def __init__(self, conn: Connection) -> None:
-        self._conn = conn
+    def __init__(self, fd: int) -> None:
+        self._fd = fd
         self._pieces: list[str] = []
 
     def write(self, text: str) -> int:
@@ -59,7 +79,7 @@ class _PipeStream:
         """Send what was written since the last line went."""
         if self._pieces:
             text, self._pieces = "".join(self._pieces), []
-            self._conn.send_bytes(_TEXT + text.encode("utf-8", "replace"))
+            _send(self._fd, _TEXT, text.encode("utf-8", "replace"))
 
     def isatty(self) -> bool:
         return False
@@ -80,10 +100,10 @@ class Child:
         pid = os.fork()
         if pid == 0:  # the child: never returns
             os.close(read)
-            _serve(Connection(write, readable=False), call)
+            _serve(write, call)
         os.close(write)
         self.pid = pid
-        self.connection = Connection(read, writable=False)
+        self.fd = read
         self.ended: float | None = None
 
     def read(self) -> tuple[str, Any] | None:
@@ -97,11 +117,11 @@ class Child:
             RuntimeError: the call raised in the child (its message)
         """
         try:
-            message = self.connection.recv_bytes()
+            kind, size = _HEADER.unpack(_read_exactly(self.fd, _HEADER.size))
+            body = _read_exactly(self.fd, size)
         except (EOFError, OSError):
             self._reap()
             return None
-        kind, body = message[:1], message[1:]
         if kind == _TEXT:
             return "text", body.decode("utf-8", "replace")
         self._reap()
@@ -121,7 +141,7 @@ class Child:
     def _reap(self) -> None:
         if self.ended is None:
             self.ended = _time.perf_counter()
-            self.connection.close()
+            os.close(self.fd)
             # Reaped later: a child's exit (unmapping a copy of 180 MB) takes
             # milliseconds the parent need not wait for.
             _unreaped.append(self.pid)
@@ -145,23 +165,24 @@ def collect(block: bool = False) -> None:
 
 def ready(children: Iterable[Child], timeout: float | None = None) -> list[Child]:
     """The children with a message waiting (or ended), within ``timeout`` [s]."""
-    by_connection = {child.connection: child for child in children}
-    return [by_connection[c] for c in wait(list(by_connection), timeout)]
+    by_fd = {child.fd: child for child in children if child.ended is None}
+    readable, _, _ = select.select(list(by_fd), [], [], timeout)
+    return [by_fd[fd] for fd in readable]
 
 
-def _serve(conn: Connection, call: Callable[[], Any]) -> None:
+def _serve(fd: int, call: Callable[[], Any]) -> None:
     """The child's whole life: run ``call`` with stdout to the pipe, send the result, exit."""
     code = 0
     try:
-        stream = _PipeStream(conn)
+        stream = _PipeStream(fd)
         sys.stdout = stream  # type: ignore[assignment]
         result = call()
         stream.flush()
-        conn.send_bytes(_RESULT + pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL))
+        _send(fd, _RESULT, pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL))
     except BaseException as error:  # noqa: BLE001 - everything must reach the parent
         code = 1
         try:
-            conn.send_bytes(_ERROR + f"{type(error).__name__}: {error}".encode())
+            _send(fd, _ERROR, f"{type(error).__name__}: {error}".encode())
         except OSError:
             pass
     finally:

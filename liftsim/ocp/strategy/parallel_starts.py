@@ -134,7 +134,8 @@ def _forked(run: StageRunner, dynamics: Dynamics, queue: list[AtlasLift], proces
     try:
         while True:
             while queue and not run.out_of_time() and _room(running, processes):
-                running.append(_launch(run, dynamics, queue.pop(0)))
+                alone = all(r.done for r in running)
+                running.append(_launch(run, dynamics, queue.pop(0), build=alone))
             if not running:
                 return
             head = running[0]
@@ -166,11 +167,18 @@ def _room(running: list[_Running], processes: int) -> bool:
     return len(active) < processes and (not active or active[-1].rows >= SPARE_AFTER)
 
 
-def _launch(run: StageRunner, dynamics: Dynamics, lift: AtlasLift) -> _Running:
+def _launch(run: StageRunner, dynamics: Dynamics, lift: AtlasLift, build: bool) -> _Running:
+    """Fork a child for the first budget of ``lift``.
+
+    ``build``: build the solver here, where it stays cached for later solves (a
+    start nothing else runs beside). A start launched beside a running one
+    leaves its solver to its child (another bound pattern, 70-150 ms): the
+    parent would be building while the one before may have converged.
+    """
     problem, w, schedule = warm.first_stage(run, dynamics, lift)
     call = run.prepare("warm", problem, "fatrop", w, True, schedule,
                        run.stage_bounds(problem, schedule),
-                       warm.warm_iteration_budget(run.options.intervals))
+                       warm.warm_iteration_budget(run.options.intervals), build=build)
     child = forked.Child(lambda: _solve(call))
     report = FatropReport("warm", run.progress, echo=run.options.verbose)
     entry = _Running(lift, call, child, report)
@@ -179,13 +187,14 @@ def _launch(run: StageRunner, dynamics: Dynamics, lift: AtlasLift) -> _Running:
 
 
 def _solve(call: StageCall) -> tuple[dict, dict, float]:
-    """The child's work: the stage's solver call, its outputs as arrays."""
+    """The child's work: the stage's solver, built and called; its outputs as arrays."""
+    solver = call.nlpsol()
     start = _time.perf_counter()
-    sol = call.solver(**call.args)
+    sol = solver(**call.args)
     elapsed = _time.perf_counter() - start
     return ({k: np.array(sol[k]).ravel() for k in ("x", "lam_g", "lam_x")}
             | {"f": float(sol["f"])},
-            call.solver.stats(), elapsed)
+            solver.stats(), elapsed)
 
 
 def _read(running: list[_Running]) -> None:
@@ -208,6 +217,10 @@ def _read(running: list[_Running]) -> None:
 def _stage(run: StageRunner, entry: _Running, ended: float, counted: float) -> SolvedStage:
     if entry.result is not None:
         sol, raw, elapsed = entry.result
-        return run.record(entry.call, sol, raw, elapsed, counted=counted)
+        # Of the wall time it added, what is not its solver's is set-up: the fork,
+        # the child's solver build, the answer's way back.
+        solving = min(counted, elapsed)
+        return run.record(entry.call, sol, raw, elapsed, counted=solving,
+                          extra_build=counted - solving)
     return run.stopped(entry.call, entry.stopped or "stopped", entry.rows,
                        entry.last_objective, counted)

@@ -82,7 +82,9 @@ def _from_atlas(run: StageRunner, dynamics: Dynamics, count: int
 
     The starts are the :data:`~liftsim.ocp.strategy.starts.SCREENED_STARTS`
     nearest atlas lifts, ranked by :func:`liftsim.ocp.strategy.starts.ranked`.
-    Each gets one iteration budget first; when none solves, the one that ran
+    Each gets one iteration budget first, in forked processes beside each other
+    where it can (:mod:`~liftsim.ocp.strategy.parallel_starts`: the answer is the
+    same as one after another); when none solves, the one that ran
     out of budget still converging, nearest feasibility, gets its more budgets
     and switch rounds (:func:`~liftsim.ocp.strategy.warm.finished`). With
     ``options.atlas_best_of`` above 1, the starts go on after one solves until

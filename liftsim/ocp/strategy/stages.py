@@ -99,22 +99,25 @@ class SolvedStage:
         return not self.success and self.solver == "fatrop" and self.start is not None
 
 
-@dataclass(frozen=True)
+@dataclass
 class StageCall:
-    """A stage ready to run: its solver, built, and the solver's arguments.
+    """A stage ready to run: the solver's options and arguments, its solver once built.
 
     Attributes:
         name: the stage's name in the statistics
         problem: the NLP
         solver_name: ``"fatrop"`` or ``"ipopt"``
-        solver: the ``nlpsol``
-        args: its call arguments (start, parameters, bounds)
+        options: the solver's option dictionary
+        pattern: the bounds' pattern (:func:`~liftsim.ocp.formulation.problem.bound_pattern`)
+        args: the solver's call arguments (start, parameters, bounds)
         schedule: the mode schedule (mode form), or None
         bounds: (lbx, ubx, lbg, ubg)
         w0: the initial guess, before clipping to the bounds
         warm: as :meth:`StageRunner.run` takes it
         max_iterations: the stage's iteration limit
         build: the set-up time [s] its statistics carry
+        solver: the ``nlpsol``, once :meth:`nlpsol` built it (or took it from the
+            problem's cache)
         callback: IPOPT's iteration callback, kept alive here while the solver
             runs (CasADi holds no reference to it)
     """
@@ -122,7 +125,8 @@ class StageCall:
     name: str
     problem: StageProblem
     solver_name: str
-    solver: ca.Function
+    options: dict
+    pattern: bytes
     args: dict
     schedule: dict | None
     bounds: tuple
@@ -130,7 +134,14 @@ class StageCall:
     warm: tuple | bool
     max_iterations: int
     build: float
+    solver: ca.Function | None = None
     callback: Any = None
+
+    def nlpsol(self) -> ca.Function:
+        """The stage's solver, built once (a forked process builds its own copy)."""
+        if self.solver is None:
+            self.solver = self.problem.solver(self.solver_name, self.options, self.pattern)
+        return self.solver
 
 
 #: fatrop's cost per iteration and interval before one is measured [s]: about
@@ -325,18 +336,20 @@ class StageRunner:
                max_iterations: int | None = None, acceptable: bool = False) -> SolvedStage:
         call = self.prepare(name, problem, solver_name, w0, warm, schedule, bnds,
                             max_iterations, acceptable)
+        solver = call.nlpsol()
         start = _time.perf_counter()
         if solver_name == "fatrop":
             with FatropReport(name, self.progress, echo=self.options.verbose):
-                sol = call.solver(**call.args)
+                sol = solver(**call.args)
         else:
-            sol = call.solver(**call.args)
+            sol = solver(**call.args)
         elapsed = _time.perf_counter() - start
-        return self.record(call, sol, call.solver.stats(), elapsed)
+        return self.record(call, sol, solver.stats(), elapsed)
 
     def prepare(self, name: str, problem: StageProblem, solver_name: str, w0: np.ndarray,
                 warm: tuple | bool, schedule: dict | None, bnds: tuple,
-                max_iterations: int | None = None, acceptable: bool = False) -> StageCall:
+                max_iterations: int | None = None, acceptable: bool = False,
+                build: bool = True) -> StageCall:
         """A stage's solver and arguments, built (or taken from the cache) and not yet run.
 
         Args:
@@ -349,6 +362,8 @@ class StageRunner:
             bnds: (lbx, ubx, lbg, ubg)
             max_iterations: a smaller iteration limit than the options', or None
             acceptable: fatrop may stop at its acceptable tolerance
+            build: build the solver now (False: whoever runs the stage builds it
+                with :meth:`StageCall.nlpsol`, as a forked process does)
         """
         lbx, ubx, lbg, ubg = bnds
         options = self.options
@@ -365,23 +380,25 @@ class StageRunner:
         opts = solver_options(options, solver_name, warm=warm is not False,
                               callback=callback, time_limit=left, multipliers=multipliers,
                               acceptable=acceptable)
-        start = _time.perf_counter()
-        if callback is None:
-            pattern = bound_pattern(lbx, ubx, lbg, ubg) if solver_name == "fatrop" else b""
-            solver = problem.solver(solver_name, opts, pattern)
-        else:
-            solver = ca.nlpsol("lift", solver_name, problem.oracle(solver_name), opts)
-        self._count_build(_time.perf_counter() - start)
-        build, self._unclaimed_build = self._unclaimed_build, 0.0
+        pattern = bound_pattern(lbx, ubx, lbg, ubg) if solver_name == "fatrop" else b""
         args = {"x0": np.clip(w0, lbx, ubx), "p": self.params, "lbx": lbx, "ubx": ubx,
                 "lbg": lbg, "ubg": ubg}
         if multipliers:
             args["lam_g0"], args["lam_x0"] = warm
-        return StageCall(name, problem, solver_name, solver, args, schedule, bnds, w0, warm,
-                         options.max_iterations, build, callback)
+        call = StageCall(name, problem, solver_name, opts, pattern, args, schedule, bnds, w0,
+                         warm, options.max_iterations, 0.0, callback=callback)
+        if build:
+            start = _time.perf_counter()
+            if callback is None:
+                call.nlpsol()
+            else:
+                call.solver = ca.nlpsol("lift", solver_name, problem.oracle(solver_name), opts)
+            self._count_build(_time.perf_counter() - start)
+        call.build, self._unclaimed_build = self._unclaimed_build, 0.0
+        return call
 
     def record(self, call: StageCall, sol: dict, raw: dict, elapsed: float,
-               counted: float | None = None) -> SolvedStage:
+               counted: float | None = None, extra_build: float = 0.0) -> SolvedStage:
         """The solved stage of ``call``, its statistics recorded.
 
         Args:
@@ -391,6 +408,8 @@ class StageRunner:
             elapsed: the call's wall time [s]
             counted: the wall time the statistics count for it [s], when not all
                 of ``elapsed`` (a stage that ran beside another); default ``elapsed``
+            extra_build: set-up time [s] to count beside ``call.build`` (a forked
+                process's own solver build and fork)
         """
         problem = call.problem
         lbx, ubx, lbg, ubg = call.bounds
@@ -404,7 +423,7 @@ class StageRunner:
         stats = StageStats(name=call.name, return_status=message, status=status,
                            iterations=iterations(raw),
                            solve_time_s=elapsed if counted is None else counted,
-                           build_time_s=call.build, objective=float(sol["f"]),
+                           build_time_s=call.build + extra_build, objective=float(sol["f"]),
                            variables=problem.nw, constraints=problem.ng)
         self.stats.append(stats)
         self._report_end(stats)

@@ -1,0 +1,82 @@
+"""The atlas starts' first budgets in forked processes: the same answer, sooner."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from liftsim.ocp.backend import forked
+from liftsim.ocp.strategy import parallel_starts
+from liftsim.ocp.strategy.parallel_starts import POORER_OPTIMUM, WATCH_FROM
+
+
+def _entry() -> tuple[parallel_starts._Running, list[bool]]:
+    killed: list[bool] = []
+    child = SimpleNamespace(kill=lambda: killed.append(True))
+    entry = parallel_starts._Running(lift=None, call=None, child=child, report=None)
+    return entry, killed
+
+
+def test_the_watch_stops_a_start_whose_objective_doubles_after_its_first_steps():
+    entry, killed = _entry()
+    entry.watch(0, 1.0, False)
+    entry.watch(3, 3.0 * POORER_OPTIMUM, False)  # early steps may overshoot
+    entry.watch(WATCH_FROM, 5.0, True)  # restoration rows do not count
+    assert not killed and entry.stopped is None
+    entry.watch(WATCH_FROM + 1, 1.01 * POORER_OPTIMUM, False)
+    assert killed == [True] and "2.02 x its start's" in entry.stopped
+    entry.watch(WATCH_FROM + 2, 10.0, False)  # the first reason stays
+    assert killed == [True] and "iteration 11" in entry.stopped
+
+
+def test_a_start_that_stays_below_the_ratio_runs_on():
+    entry, killed = _entry()
+    for k, f in enumerate([1.0, 1.3, 1.62, 1.9, 1.2]):  # d038's worst was 1.62
+        entry.watch(k * 10, f, False)
+    assert not killed and entry.stopped is None and entry.rows == 5
+
+
+@pytest.mark.skipif(not forked.usable(), reason="needs os.fork and one thread")
+def test_forked_starts_give_the_in_process_answer_and_skip_the_poorer_optimum():
+    """d164-short: its first start heads into a poorer optimum (x 4.5 by iteration 40)."""
+    from liftsim.ocp.strategy.solve import solve
+    from liftsim.options import Options
+    from liftsim.sweep.population import population
+
+    draw = next(d for d in population(19, 165) if d.id == "d164-short")
+    subject, task = draw.subject(), draw.task()
+    alone = solve(subject, task, Options(start_processes=0))
+    forked_ = solve(subject, task, Options(start_processes=2))
+    assert alone.success and forked_.success, (alone.summary(), forked_.summary())
+    assert forked_.extra["criterion"]["effort"] == pytest.approx(
+        alone.extra["criterion"]["effort"], rel=1e-9)
+    np.testing.assert_allclose(forked_.q, alone.q, atol=1e-9)
+    # the same start answers; the first one ran its budget in process, stopped here
+    assert forked_.extra["warm_start"]["name"] == alone.extra["warm_start"]["name"]
+    first = forked_.stages[0]
+    assert first.status == "solver_error" and "poorer optimum" in first.return_status
+    assert first.iterations < alone.stages[0].iterations
+    assert forked_.iterations < alone.iterations
+    # the stages' times add up to no more than the solve's wall time
+    assert sum(s.solve_time_s for s in forked_.stages) <= forked_.solve_time_s + 1e-9
+
+
+@pytest.mark.skipif(not forked.usable(), reason="needs os.fork and one thread")
+def test_a_start_that_converges_first_ends_the_race():
+    """The paper lift: the first start converges, the one beside it is never recorded."""
+    from liftsim.ocp.strategy.solve import solve
+    from liftsim.scenario import load_scenario
+
+    sc = load_scenario("paper_lift")
+    sol = solve(sc.subject, sc.task, replace(sc.options, start_processes=2))
+    assert sol.success and [s.name for s in sol.stages][:1] == ["warm"]
+    assert sol.extra["warm_start"]["tried"] == [sol.extra["warm_start"]["name"]]
+    # no child is left behind, running or unreaped
+    forked.collect(block=True)
+    assert forked._unreaped == []
+    with pytest.raises(ChildProcessError):
+        os.waitpid(-1, os.WNOHANG)
