@@ -204,8 +204,8 @@ class Options:
             rises above twice its start's value (heading into a poorer optimum)
             is stopped (:mod:`liftsim.ocp.strategy.parallel_starts`); the answer
             is still the first start, in rank order, that converges. 1: one at
-            a time, with that stop; 0: in this process, without it (as without
-            ``os.fork``, with IPOPT, or while another thread runs: a sweep's
+            a time, with that stop; 0: in this process, without it (as off
+            Linux, with IPOPT, or while another thread runs: a sweep's
             worker processes and a Jupyter kernel run threads, so their starts
             run in process). Default 2, for the two cores of the reference
             machine

@@ -10,10 +10,11 @@ in a child that shares every loaded kernel; the child's Python ``sys.stdout``
 reads the table row by row while the child works and can kill it between two
 rows. A fork of a 180 MB liftsim process costs 4-5 ms.
 
-:func:`usable` says whether forking is safe here: on a platform with
-``os.fork`` and with no other thread running (a thread holding a lock at the
-fork, such as the background kernel build's, would leave it held in the
-child for ever).
+:func:`usable` says whether forking is safe here: on Linux (macOS's system
+libraries do not survive a fork once initialised, which is why Python spawns
+its processes there) and with no other thread running (a thread holding a
+lock at the fork, such as the background kernel build's, would leave it held
+in the child for ever).
 """
 
 from __future__ import annotations
@@ -53,8 +54,8 @@ def _read_exactly(fd: int, size: int) -> bytes:
 
 
 def usable() -> bool:
-    """Whether a call may run in a forked child here (``os.fork``, no other thread)."""
-    return hasattr(os, "fork") and threading.active_count() == 1
+    """Whether a call may run in a forked child here (Linux, no other thread)."""
+    return sys.platform.startswith("linux") and threading.active_count() == 1
 
 
 class _PipeStream:

@@ -27,9 +27,10 @@ that ran beside the one before it counts only its time after that one
 ended), so the stages' times still add up to the solve's. A stage killed
 unread is not in the statistics at all.
 
-Without ``os.fork``, with another thread running (the background kernel
-build), with IPOPT as the solver or with ``start_processes`` = 0, the first
-budgets run in this process one after another, without the stop.
+Off Linux, with another thread running (the background kernel build, a
+sweep worker's watch, a Jupyter kernel), with IPOPT as the solver or with
+``start_processes`` = 0, the first budgets run in this process one after
+another, without the stop (:func:`liftsim.ocp.backend.forked.usable`).
 """
 
 from __future__ import annotations
