@@ -9,9 +9,9 @@ import time
 import numpy as np
 import pytest
 
-from liftsim.ocp.backend import forked
+from liftsim.ocp.strategy import forked
 
-pytestmark = pytest.mark.skipif(not forked.usable(), reason="needs os.fork and one thread")
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks on Linux only")
 
 
 def _messages(child: forked.Child) -> list[tuple[str, object]]:
@@ -76,4 +76,3 @@ def test_no_fork_while_another_thread_runs():
     finally:
         stop.set()
         thread.join()
-    assert forked.usable()

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from liftsim.ocp.backend import forked
+from liftsim.ocp.strategy import forked
 from liftsim.ocp.strategy import parallel_starts
 from liftsim.ocp.strategy.parallel_starts import POORER_OPTIMUM, WATCH_FROM
 
@@ -40,17 +42,46 @@ def test_a_start_that_stays_below_the_ratio_runs_on():
     assert not killed and entry.stopped is None and entry.rows == 5
 
 
-@pytest.mark.skipif(not forked.usable(), reason="needs os.fork and one thread")
-def test_forked_starts_give_the_in_process_answer_and_skip_the_poorer_optimum():
+def _in_a_fresh_process(check: str) -> None:
+    """Run ``check`` of this module in a new interpreter.
+
+    A test worker runs threads left by other tests (a process pool's
+    manager, a server), and with another thread running the starts run in
+    process (:func:`forked.usable`); a fresh interpreter has one thread, as a
+    user's solve does.
+    """
+    code = f"import runpy; runpy.run_path({__file__!r})[{check!r}]()"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]
+
+
+def _recording_children() -> list[int]:
+    """Patch :class:`forked.Child` to note the pid of every child it forks."""
+    pids: list[int] = []
+    original = forked.Child.__init__
+
+    def init(self, call):  # noqa: ANN001, ANN202
+        original(self, call)
+        pids.append(self.pid)
+
+    forked.Child.__init__ = init
+    return pids
+
+
+def _check_d164_short() -> None:
     """d164-short: its first start heads into a poorer optimum (x 4.5 by iteration 40)."""
     from liftsim.ocp.strategy.solve import solve
     from liftsim.options import Options
     from liftsim.sweep.population import population
 
+    pids = _recording_children()
     draw = next(d for d in population(19, 165) if d.id == "d164-short")
     subject, task = draw.subject(), draw.task()
     alone = solve(subject, task, Options(start_processes=0))
+    assert pids == []
     forked_ = solve(subject, task, Options(start_processes=2))
+    assert len(pids) >= 2, pids  # the first start and the one beside it
     assert alone.success and forked_.success, (alone.summary(), forked_.summary())
     assert forked_.extra["criterion"]["effort"] == pytest.approx(
         alone.extra["criterion"]["effort"], rel=1e-9)
@@ -65,18 +96,30 @@ def test_forked_starts_give_the_in_process_answer_and_skip_the_poorer_optimum():
     assert sum(s.solve_time_s for s in forked_.stages) <= forked_.solve_time_s + 1e-9
 
 
-@pytest.mark.skipif(not forked.usable(), reason="needs os.fork and one thread")
-def test_a_start_that_converges_first_ends_the_race():
+def _check_paper_lift() -> None:
     """The paper lift: the first start converges, the one beside it is never recorded."""
     from liftsim.ocp.strategy.solve import solve
     from liftsim.scenario import load_scenario
 
+    pids = _recording_children()
     sc = load_scenario("paper_lift")
     sol = solve(sc.subject, sc.task, replace(sc.options, start_processes=2))
     assert sol.success and [s.name for s in sol.stages][:1] == ["warm"]
     assert sol.extra["warm_start"]["tried"] == [sol.extra["warm_start"]["name"]]
+    assert pids, "the first start did not run in a child"
     # no child is left behind, running or unreaped
     forked.collect(block=True)
     assert forked._unreaped == []
-    with pytest.raises(ChildProcessError):
-        os.waitpid(-1, os.WNOHANG)
+    for pid in pids:
+        with pytest.raises(ChildProcessError):
+            os.waitpid(pid, os.WNOHANG)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks on Linux only")
+def test_forked_starts_give_the_in_process_answer_and_skip_the_poorer_optimum():
+    _in_a_fresh_process("_check_d164_short")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks on Linux only")
+def test_a_start_that_converges_first_ends_the_race():
+    _in_a_fresh_process("_check_paper_lift")

@@ -7,9 +7,7 @@ one library, and their SX functions on disk), and the oracle,
 solver). Behind them: :mod:`~liftsim.ocp.backend.kernels` (C code generation
 and compiled libraries, keyed and cached), :mod:`~liftsim.ocp.backend.toolchain`
 (the C compiler, optimisation levels, the background -O1 build) and
-:mod:`~liftsim.ocp.backend.cache` (what the cache folder holds). Beside them,
-:mod:`~liftsim.ocp.backend.forked` runs one solver call in a forked process
-whose printed lines the parent reads as they come.
+:mod:`~liftsim.ocp.backend.cache` (what the cache folder holds).
 
 It knows nothing of the lift: it imports neither :mod:`liftsim.ocp.formulation`
 nor :mod:`liftsim.ocp.strategy`.

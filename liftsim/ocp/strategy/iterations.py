@@ -110,7 +110,7 @@ class FatropReport:
     any other text is written on. Output of other threads during the solve
     passes through the same filter.
 
-    A stage run in a forked process (:mod:`liftsim.ocp.backend.forked`) prints
+    A stage run in a forked process (:mod:`liftsim.ocp.strategy.forked`) prints
     into a pipe; its text is handed to :meth:`feed` instead, outside any
     context.
 

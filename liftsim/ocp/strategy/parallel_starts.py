@@ -14,7 +14,7 @@ which start answers nor its iterates:
   of the failing ones passed twice their start's, after 12-65 iterations,
   and never came back within their budget. fatrop cannot be stopped from
   within this process, so each first budget runs in a child forked from it
-  (:mod:`liftsim.ocp.backend.forked`), whose iteration table the parent reads
+  (:mod:`liftsim.ocp.strategy.forked`), whose iteration table the parent reads
   row by row, and which it kills when the rule says so.
 * **The next start runs beside it.** With ``Options.start_processes`` = 2 the
   second-ranked start runs on the second core while the first does. The
@@ -30,7 +30,7 @@ unread is not in the statistics at all.
 Off Linux, with another thread running (the background kernel build, a
 sweep worker's watch, a Jupyter kernel), with IPOPT as the solver or with
 ``start_processes`` = 0, the first budgets run in this process one after
-another, without the stop (:func:`liftsim.ocp.backend.forked.usable`).
+another, without the stop (:func:`liftsim.ocp.strategy.forked.usable`).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from liftsim.body.dynamics import Dynamics
-from liftsim.ocp.backend import forked
+from liftsim.ocp.strategy import forked
 from liftsim.ocp.strategy import warm
 from liftsim.ocp.strategy.atlas import AtlasLift
 from liftsim.ocp.strategy.iterations import FatropReport
