@@ -11,8 +11,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from liftsim.ocp.strategy import forked
-from liftsim.ocp.strategy import parallel_starts
+from liftsim.ocp.strategy import forked, parallel_starts
 from liftsim.ocp.strategy.parallel_starts import POORER_OPTIMUM, WATCH_FROM
 
 

@@ -43,8 +43,7 @@ from typing import Any
 import numpy as np
 
 from liftsim.body.dynamics import Dynamics
-from liftsim.ocp.strategy import forked
-from liftsim.ocp.strategy import warm
+from liftsim.ocp.strategy import forked, warm
 from liftsim.ocp.strategy.atlas import AtlasLift
 from liftsim.ocp.strategy.iterations import FatropReport
 from liftsim.ocp.strategy.stages import SolvedStage, StageCall, StageRunner
