@@ -105,7 +105,8 @@ def _check_paper_lift() -> None:
     sol = solve(sc.subject, sc.task, replace(sc.options, start_processes=2))
     assert sol.success and [s.name for s in sol.stages][:1] == ["warm"]
     assert sol.extra["warm_start"]["tried"] == [sol.extra["warm_start"]["name"]]
-    assert pids, "the first start did not run in a child"
+    # one child: the next start is not forked once the first has answered
+    assert len(pids) == 1, pids
     # no child is left behind, running or unreaped
     forked.collect(block=True)
     assert forked._unreaped == []

@@ -133,16 +133,18 @@ def _forked(run: StageRunner, dynamics: Dynamics, queue: list[AtlasLift], proces
     converged = 0
     try:
         while True:
-            while queue and not run.out_of_time() and _room(running, processes):
-                alone = all(r.done for r in running)
-                running.append(_launch(run, dynamics, queue.pop(0), build=alone))
-            if not running:
-                return
-            head = running[0]
-            if not head.done:
-                _read(running)
-                continue
-            running.pop(0)
+            # The head's answer first: launching the next start before it is
+            # seen would fork (and build) a start that a converged head makes moot.
+            if not running or not running[0].done:
+                while queue and not run.out_of_time() and _room(running, processes):
+                    alone = all(r.done for r in running)
+                    running.append(_launch(run, dynamics, queue.pop(0), build=alone))
+                if not running:
+                    return
+                if not running[0].done:
+                    _read(running)
+                    continue
+            head = running.pop(0)
             ended = head.child.ended or _time.perf_counter()
             counted = max(0.0, ended - max(head.child.started, counted_until))
             counted_until = max(counted_until, ended)
