@@ -207,8 +207,10 @@ class Options:
             a time, with that stop; 0: in this process, without it (as off
             Linux, with IPOPT, or while another thread runs: a sweep's
             worker processes and a Jupyter kernel run threads, so their starts
-            run in process). Default 2, for the two cores of the reference
-            machine
+            run in process). With 2 or more, the diagnosis of a task no start
+            solves also tries that many rule families at once
+            (:mod:`liftsim.ocp.strategy.parallel_diagnosis`). Default 2, for
+            the two cores of the reference machine
         lift_time_ladder: whether a lift that no start solves is tried again
             slower (:mod:`liftsim.ocp.strategy.lift_time`: 1.5 down to 1.0 times
             its lift time, each from the last): the infeasible answer then says

@@ -11,9 +11,10 @@ blocks a task), :mod:`~liftsim.ocp.strategy.starts` (atlas starts, ranked),
 :mod:`~liftsim.ocp.strategy.stages` (one solve's stages and fallbacks),
 :mod:`~liftsim.ocp.strategy.settings` (solver options and return codes),
 :mod:`~liftsim.ocp.strategy.iterations` (per-iteration progress),
-:mod:`~liftsim.ocp.strategy.parallel_starts` and
-:mod:`~liftsim.ocp.strategy.forked` (first budgets in forked processes,
-watched row by row),
+:mod:`~liftsim.ocp.strategy.parallel_starts`,
+:mod:`~liftsim.ocp.strategy.parallel_diagnosis` and
+:mod:`~liftsim.ocp.strategy.forked` (first budgets and rule families in
+forked processes, side by side),
 :mod:`~liftsim.ocp.strategy.atlas` (solved lifts to start from,
 ``atlas.json``), :mod:`~liftsim.ocp.strategy.waypoints` (the way out from under
 a table) and :mod:`~liftsim.ocp.strategy.assemble` (the Solution).

@@ -3,17 +3,21 @@
 Families of rules are left out in turn, from the best ranked atlas start. The
 first family whose absence lets the lift solve is the answer, unless the whole
 task then solves from that motion; the solution keeps that motion, marked
-infeasible, with the broken rule as its ``blocking`` rule.
+infeasible, with the broken rule as its ``blocking`` rule. The families run
+side by side where processes can be forked
+(:mod:`liftsim.ocp.strategy.parallel_diagnosis`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import closing
 from dataclasses import replace
 
 import numpy as np
 
 from liftsim.body.dynamics import Dynamics
-from liftsim.ocp.strategy import starts
+from liftsim.ocp.strategy import parallel_diagnosis, starts
 from liftsim.ocp.strategy.stages import SolvedStage, StageRunner, violations
 from liftsim.ocp.strategy.warm import StartMotion, structure_for, warm_stages
 
@@ -96,12 +100,20 @@ def diagnose(run: StageRunner, dynamics: Dynamics, failed: SolvedStage,
     if via is None and not best:
         return failed, None
     lift = best[0][0] if best else via
+    with closing(parallel_diagnosis.family_stages(run, dynamics, lift,
+                                                  suspects(run, failed))) as families:
+        return _first_blocking(run, dynamics, failed, families)
+
+
+def _first_blocking(run: StageRunner, dynamics: Dynamics, failed: SolvedStage,
+                    families: Iterator[tuple[tuple[str, ...], SolvedStage | None]]
+                    ) -> tuple[SolvedStage, dict | None]:
+    """The first family whose stage solved, as :func:`diagnose` answers it."""
     tried = []
-    for family in suspects(run, failed):
-        if run.out_of_time():
+    for family, stage in families:
+        if stage is None:  # out of time
             return failed, None
         tried.append(" and ".join(family))
-        stage = warm_stages(run, dynamics, lift, relax=family)
         if not stage.success:
             continue
         lbg, ubg = stage.problem.bounds(run.subject, stage.schedule)
