@@ -310,10 +310,13 @@ def save_all(solutions: Solution | Sequence[Solution], out_dir: str | Path,
     figures["cop"] = plot_cop(solutions, labels)
 
     sols, names = solutions_and_labels(solutions, labels)
-    # A figure with an unconverged lift in it says so across the figure.
+    # A figure with an unconverged lift in it says so across the figure; the
+    # sticks, one panel per lift, across that lift's panel only.
     shared = invalid_text(sols, names)
-    for fig in figures.values():
-        stamp(fig, shared)
+    for name, fig in figures.items():
+        panels = ([ax for ax, s in zip(fig.axes, sols, strict=False) if not s.success]
+                  if name == "sticks" else None)
+        stamp(fig, shared, panels)
     for k, sol in enumerate(sols):
         suffix = f"_{k + 1}" if len(sols) > 1 else ""
         for name, draw in (("low_back", plot_low_back), ("sensitivity", plot_sensitivity)):

@@ -190,6 +190,15 @@ def test_plots_of_a_failed_solve_are_stamped(failed_solution, small_solution, tm
     both = {p.stem: p for p in save_all([small_solution, failed_solution], tmp_path / "both",
                                         ["ok", "stopped"])}
     assert _stamp_pixels(both["sticks"]) > 200 and _stamp_pixels(both["low_back_1"]) == 0
+    # ... and in the sticks, one panel per lift, only across the failed lift's panel
+    from PIL import Image
+
+    im = np.asarray(Image.open(both["sticks"]).convert("RGB")).astype(int)
+    # the diagonal stamp's red at alpha 0.35 over the white background
+    pink = 255 - 0.35 * (255 - np.array([176, 0, 32]))
+    stamped = np.abs(im - pink).max(axis=-1) <= 20
+    left, right = np.array_split(stamped, 2, axis=1)
+    assert right.sum() > 200 and left.sum() < right.sum() / 20, (left.sum(), right.sum())
 
 
 def test_report_is_written_for_a_reader(small_solution):
