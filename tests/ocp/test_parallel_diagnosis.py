@@ -110,3 +110,17 @@ def test_one_process_tries_the_families_here_in_turn(families):
     run, out, _ = families(1, [("a",), ("b",), ("c",)])
     assert [(f, s.success) for f, s in out] == [(("a",), False), (("b",), True)]
     assert run.ran == [("a",), ("b",)]
+
+
+def test_no_family_is_forked_once_the_one_before_it_solved(families, monkeypatch):
+    forks: list[tuple[str, ...]] = []
+    original = parallel_diagnosis._launch
+
+    def launch(run, dynamics, lift, family):  # noqa: ANN001, ANN202
+        forks.append(family)
+        return original(run, dynamics, lift, family)
+
+    monkeypatch.setattr(parallel_diagnosis, "_launch", launch)
+    _, out, _ = families(2, [("b",), ("a",), ("c",)])
+    assert [(f, s.success) for f, s in out] == [(("b",), True)]
+    assert forks == [("b",), ("a",)]

@@ -164,6 +164,26 @@ def collect(block: bool = False) -> None:
             _unreaped.remove(pid)
 
 
+class WallShare:
+    """The wall time each child added to the parent's, children taken in the order they answer.
+
+    Children run side by side; the parent waits for them in order. A child
+    counts from its start, or from the end of the one taken before it if that
+    is later, to its own end: the counted times add up to the parent's wall
+    time, never to more.
+    """
+
+    def __init__(self) -> None:
+        self._until = _time.perf_counter()
+
+    def of(self, child: Child) -> float:
+        """The wall time [s] ``child`` added, once it ended."""
+        ended = child.ended if child.ended is not None else _time.perf_counter()
+        counted = max(0.0, ended - max(child.started, self._until))
+        self._until = max(self._until, ended)
+        return counted
+
+
 def ready(children: Iterable[Child], timeout: float | None = None) -> list[Child]:
     """The children with a message waiting (or ended), within ``timeout`` [s]."""
     by_fd = {child.fd: child for child in children if child.ended is None}

@@ -24,7 +24,6 @@ another thread running, the families run in this process one after another.
 from __future__ import annotations
 
 import sys
-import time as _time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 
@@ -81,26 +80,24 @@ def _forked(run: StageRunner, dynamics: Dynamics, lift: object,
             queue: list[tuple[str, ...]], processes: int
             ) -> Iterator[tuple[tuple[str, ...], SolvedStage | None]]:
     running: list[_Family] = []
-    counted_until = _time.perf_counter()
+    share = forked.WallShare()
     try:
         while True:
-            while queue and len([r for r in running if not r.ended]) < processes:
-                if run.out_of_time():
-                    break
-                running.append(_launch(run, dynamics, lift, queue.pop(0)))
-            if not running:
-                if queue:  # out of time before the next family
-                    yield queue[0], None
-                return
-            head = running[0]
-            if not head.ended:
-                _read(running)
-                continue
-            running.pop(0)
-            ended = head.child.ended or _time.perf_counter()
-            counted = max(0.0, ended - max(head.child.started, counted_until))
-            counted_until = max(counted_until, ended)
-            stage = _adopt(run, dynamics, head, ended, counted)
+            # The head's answer first, as the starts' (a solved head makes the
+            # next family moot).
+            if not running or not running[0].ended:
+                while (queue and len([r for r in running if not r.ended]) < processes
+                       and not run.out_of_time()):
+                    running.append(_launch(run, dynamics, lift, queue.pop(0)))
+                if not running:
+                    if queue:  # out of time before the next family
+                        yield queue[0], None
+                    return
+                if not running[0].ended:
+                    _read(running)
+                    continue
+            head = running.pop(0)
+            stage = _adopt(run, dynamics, head, share.of(head.child))
             if stage is None:  # the child died: this family again, here
                 stage = warm_stages(run, dynamics, lift, relax=head.family)
             if stage.success:
@@ -143,14 +140,14 @@ def _read(running: list[_Family]) -> None:
             entry.result, entry.ended = message[1], True
 
 
-def _adopt(run: StageRunner, dynamics: Dynamics, entry: _Family, ended: float,
+def _adopt(run: StageRunner, dynamics: Dynamics, entry: _Family,
            counted: float) -> SolvedStage | None:
     """The child's last stage, its statistics counted as this solve's; None if it died."""
     if entry.result is None:
         return None
     result = entry.result
     # Stages that ran beside another count only the wall time they added.
-    share = counted / max(ended - entry.child.started, 1e-9)
+    share = counted / max(entry.child.ended - entry.child.started, 1e-9)
     run.stats.extend(replace(s, solve_time_s=s.solve_time_s * share,
                              build_time_s=s.build_time_s * share) for s in result["stats"])
     run.build_time += result["build"] * share

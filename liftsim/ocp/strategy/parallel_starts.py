@@ -129,7 +129,7 @@ def first_budgets(run: StageRunner, dynamics: Dynamics, lifts: Sequence[AtlasLif
 def _forked(run: StageRunner, dynamics: Dynamics, queue: list[AtlasLift], processes: int,
             wanted: int) -> Iterator[tuple[AtlasLift, SolvedStage]]:
     running: list[_Running] = []
-    counted_until = _time.perf_counter()
+    share = forked.WallShare()
     converged = 0
     try:
         while True:
@@ -145,10 +145,7 @@ def _forked(run: StageRunner, dynamics: Dynamics, queue: list[AtlasLift], proces
                     _read(running)
                     continue
             head = running.pop(0)
-            ended = head.child.ended or _time.perf_counter()
-            counted = max(0.0, ended - max(head.child.started, counted_until))
-            counted_until = max(counted_until, ended)
-            stage = _stage(run, head, ended, counted)
+            stage = _stage(run, head, share.of(head.child))
             if stage.success:
                 converged += 1
                 if converged >= wanted:
@@ -216,7 +213,7 @@ def _read(running: list[_Running]) -> None:
             entry.result = message[1]
 
 
-def _stage(run: StageRunner, entry: _Running, ended: float, counted: float) -> SolvedStage:
+def _stage(run: StageRunner, entry: _Running, counted: float) -> SolvedStage:
     if entry.result is not None:
         sol, raw, elapsed = entry.result
         # Of the wall time it added, what is not its solver's is set-up: the fork,
