@@ -18,12 +18,13 @@ CORE = ("liftsim.body", "liftsim.ocp", "liftsim.analysis", "liftsim.errors", "li
         "liftsim.task", "liftsim.options", "liftsim.scenario", "liftsim.solution",
         "liftsim._validation", "liftsim._optional")
 #: The rooms of liftsim.ocp and what each may import from the other two: the
-#: strategy uses the formulation; the formulation reaches the backend through its
+#: strategy uses the formulation, and the backend's stop flag only (to stop or
+#: move a solve that runs); the formulation reaches the backend through its
 #: stage library and its oracle only; the backend knows neither.
 OCP_ROOMS: dict[str, tuple[str, ...]] = {
     "liftsim.ocp.formulation": ("liftsim.ocp.backend.stage_library",
                                 "liftsim.ocp.backend.oracle"),
-    "liftsim.ocp.strategy": ("liftsim.ocp.formulation",),
+    "liftsim.ocp.strategy": ("liftsim.ocp.formulation", "liftsim.ocp.backend.stop_flag"),
     "liftsim.ocp.backend": (),
 }
 

@@ -189,3 +189,63 @@ def test_overlapping_or_misshaped_blocks_are_refused():
         place_blocks(blocks, pattern, [(0, 0), (3, 3)], (4, 4))
     with pytest.raises(InputError, match="blocks"):
         place_blocks(blocks, pattern, [(0, 0)], (4, 4))
+
+
+class _Rows:
+    """Stands in for sys.stdout during a fatrop solve: counts its table's rows."""
+
+    def __init__(self, real, on_row) -> None:  # noqa: ANN001
+        self.real, self.on_row, self.rows, self.text = real, on_row, 0, ""
+
+    def write(self, text: str) -> int:
+        self.text += text
+        while "\n" in self.text:
+            line, self.text = self.text.split("\n", 1)
+            if line.strip()[:1].isdigit():
+                self.rows += 1
+                self.on_row(self.rows)
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+
+@needs_compiler
+def test_a_requested_stop_ends_a_fatrop_solve_at_its_next_iteration(tmp_path, monkeypatch):
+    import sys
+
+    from liftsim.ocp.backend.stop_flag import stop_flag
+
+    nlp, derivatives, args = _problem()
+    oracle = nlp_oracle(nlp, derivatives, "fatrop", cache_dir=tmp_path)
+    flag = stop_flag(tmp_path)
+    assert flag is not None and not flag.requested
+    # the Jacobian is the same, bit for bit, until a stop is asked for
+    jac_g = oracle.factory("nlp_jac_g", ["x", "p"], ["g", "jac:g:x"])
+
+    def jac(x: np.ndarray) -> np.ndarray:
+        return ca.densify(jac_g(x, 0.1)[1]).full()
+
+    x = np.random.default_rng(3).normal(size=3 * N + 2)
+    plain = jac(x)
+    flag.request()
+    asked = jac(x)
+    flag.clear()
+    np.testing.assert_array_equal(jac(x), plain)
+    np.testing.assert_array_equal(asked, 2 * plain)
+    options = _solver_options("fatrop") | {"fatrop.print_level": 5}
+    nlpsol = ca.nlpsol("pend", "fatrop", oracle, options)
+    rows = _Rows(sys.stdout, lambda row: flag.request() if row == 2 else None)
+    monkeypatch.setattr(sys, "stdout", rows)
+    try:
+        with pytest.raises(RuntimeError, match="exception was raised in the solver"):
+            nlpsol(**args)
+    finally:
+        flag.clear()
+    assert rows.rows <= 4
+    monkeypatch.undo()
+    # the solver runs again, to the same optimum as CasADi's own derivatives
+    again = nlpsol(**args)
+    assert nlpsol.stats()["success"]
+    np.testing.assert_allclose(float(again["f"]), _solve(_reference(nlp), "fatrop")["f"][0],
+                               rtol=1e-7)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from liftsim.ocp.strategy import forked, parallel_starts
-from liftsim.ocp.strategy.parallel_starts import POORER_OPTIMUM, WATCH_FROM
+from liftsim.ocp.strategy.parallel_starts import MOVE_AFTER, POORER_OPTIMUM, WATCH_FROM
 
 
 def _entry() -> tuple[parallel_starts._Running, list[bool]]:
@@ -41,6 +41,37 @@ def test_a_start_that_stays_below_the_ratio_runs_on():
     assert not killed and entry.stopped is None and entry.rows == 5
 
 
+def _watch(move_after: int | None) -> tuple[parallel_starts._Watch, list[str]]:
+    asked: list[str] = []
+    flag = SimpleNamespace(request=lambda: asked.append("stop"),
+                           move=lambda: asked.append("move"))
+    return parallel_starts._Watch(flag, move_after), asked
+
+
+def test_the_first_start_in_process_is_stopped_by_the_same_rule():
+    watch, asked = _watch(MOVE_AFTER)
+    watch.row(0, 1.0, False)
+    watch.row(3, 3.0 * POORER_OPTIMUM, False)
+    watch.row(WATCH_FROM, 5.0, True)
+    assert asked == []
+    watch.row(WATCH_FROM + 1, 1.01 * POORER_OPTIMUM, False)
+    assert asked == ["stop"] and "2.02 x its start's" in watch.stopped
+    for k in range(MOVE_AFTER):  # once asked, nothing more is
+        watch.row(WATCH_FROM + 2 + k, 1.0, False)
+    assert asked == ["stop"] and watch.asked == "stop"
+
+
+def test_a_slow_first_start_moves_once_and_only_when_it_may():
+    watch, asked = _watch(MOVE_AFTER)
+    for k in range(2 * MOVE_AFTER):
+        watch.row(k, 1.0 + 0.01 * k, False)
+    assert asked == ["move"] and watch.asked == "move" and watch.rows == 2 * MOVE_AFTER
+    alone, asked = _watch(None)  # no next start, or one process: it stays here
+    for k in range(2 * MOVE_AFTER):
+        alone.row(k, 1.0, False)
+    assert asked == [] and alone.asked is None
+
+
 def _in_a_fresh_process(check: str) -> None:
     """Run ``check`` of this module in a new interpreter.
 
@@ -55,17 +86,32 @@ def _in_a_fresh_process(check: str) -> None:
     assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]
 
 
-def _recording_children() -> list[int]:
-    """Patch :class:`forked.Child` to note the pid of every child it forks."""
+def _recording_children() -> tuple[list[int], list[int]]:
+    """Patch :class:`forked.Child` to note the pids of the children it forks and adopts."""
     pids: list[int] = []
-    original = forked.Child.__init__
+    moved: list[int] = []
+    original, adopted = forked.Child.__init__, forked.Child.adopted.__func__
 
     def init(self, call):  # noqa: ANN001, ANN202
         original(self, call)
         pids.append(self.pid)
 
+    def adopt(cls, pid, fd, started):  # noqa: ANN001, ANN202
+        moved.append(pid)
+        return adopted(cls, pid, fd, started)
+
     forked.Child.__init__ = init
-    return pids
+    forked.Child.adopted = classmethod(adopt)
+    return pids, moved
+
+
+def _no_child_left(pids: list[int]) -> None:
+    """No child is left behind, running or unreaped."""
+    forked.collect(block=True)
+    assert forked._unreaped == []
+    for pid in pids:
+        with pytest.raises(ChildProcessError):
+            os.waitpid(pid, os.WNOHANG)
 
 
 def _check_d164_short() -> None:
@@ -74,13 +120,14 @@ def _check_d164_short() -> None:
     from liftsim.options import Options
     from liftsim.sweep.population import population
 
-    pids = _recording_children()
+    pids, moved = _recording_children()
     draw = next(d for d in population(19, 165) if d.id == "d164-short")
     subject, task = draw.subject(), draw.task()
     alone = solve(subject, task, Options(start_processes=0))
-    assert pids == []
+    assert pids == [] and moved == []
     forked_ = solve(subject, task, Options(start_processes=2))
-    assert len(pids) >= 2, pids  # the first start and the one beside it
+    # the first start, stopped in process before it would move; the next one forked
+    assert moved == [] and len(pids) >= 1, (pids, moved)
     assert alone.success and forked_.success, (alone.summary(), forked_.summary())
     assert forked_.extra["criterion"]["effort"] == pytest.approx(
         alone.extra["criterion"]["effort"], rel=1e-9)
@@ -93,26 +140,47 @@ def _check_d164_short() -> None:
     assert forked_.iterations < alone.iterations
     # the stages' times add up to no more than the solve's wall time
     assert sum(s.solve_time_s for s in forked_.stages) <= forked_.solve_time_s + 1e-9
+    _no_child_left(pids)
+
+
+def _check_d012_short() -> None:
+    """d012-short: its first start runs its whole budget, the second converges."""
+    from liftsim.ocp.strategy.solve import solve
+    from liftsim.options import Options
+    from liftsim.sweep.population import population
+
+    pids, moved = _recording_children()
+    draw = next(d for d in population(19, 165) if d.id == "d012-short")
+    subject, task = draw.subject(), draw.task()
+    alone = solve(subject, task, Options(start_processes=0))
+    forked_ = solve(subject, task, Options(start_processes=2))
+    # the first start moved into a child after MOVE_AFTER iterations, the next
+    # one ran beside it
+    assert len(moved) == 1 and len(pids) >= 1, (pids, moved)
+    assert alone.success and forked_.success, (alone.summary(), forked_.summary())
+    # iterate for iterate: the moved start ran the same table to the same end
+    assert ([(s.name, s.status, s.iterations) for s in forked_.stages]
+            == [(s.name, s.status, s.iterations) for s in alone.stages])
+    assert forked_.stages[0].iterations > MOVE_AFTER and forked_.stages[0].status != "success"
+    assert forked_.extra["criterion"]["effort"] == pytest.approx(
+        alone.extra["criterion"]["effort"], rel=1e-9)
+    np.testing.assert_allclose(forked_.q, alone.q, atol=1e-9)
+    assert sum(s.solve_time_s for s in forked_.stages) <= forked_.solve_time_s + 1e-9
+    _no_child_left(pids + moved)
 
 
 def _check_paper_lift() -> None:
-    """The paper lift: the first start converges, the one beside it is never recorded."""
+    """The paper lift: its first start converges in this process; nothing is forked."""
     from liftsim.ocp.strategy.solve import solve
     from liftsim.scenario import load_scenario
 
-    pids = _recording_children()
+    pids, moved = _recording_children()
     sc = load_scenario("paper_lift")
     sol = solve(sc.subject, sc.task, replace(sc.options, start_processes=2))
     assert sol.success and [s.name for s in sol.stages][:1] == ["warm"]
+    assert sol.stages[0].iterations < MOVE_AFTER
     assert sol.extra["warm_start"]["tried"] == [sol.extra["warm_start"]["name"]]
-    # one child: the next start is not forked once the first has answered
-    assert len(pids) == 1, pids
-    # no child is left behind, running or unreaped
-    forked.collect(block=True)
-    assert forked._unreaped == []
-    for pid in pids:
-        with pytest.raises(ChildProcessError):
-            os.waitpid(pid, os.WNOHANG)
+    assert pids == [] and moved == [], (pids, moved)
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks on Linux only")
@@ -121,5 +189,10 @@ def test_forked_starts_give_the_in_process_answer_and_skip_the_poorer_optimum():
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks on Linux only")
-def test_a_start_that_converges_first_ends_the_race():
+def test_a_slow_first_start_moves_into_a_child_and_runs_on_unchanged():
+    _in_a_fresh_process("_check_d012_short")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks on Linux only")
+def test_a_start_that_converges_in_process_forks_nothing():
     _in_a_fresh_process("_check_paper_lift")

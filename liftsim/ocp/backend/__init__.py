@@ -7,7 +7,10 @@ one library, and their SX functions on disk), and the oracle,
 solver). Behind them: :mod:`~liftsim.ocp.backend.kernels` (C code generation
 and compiled libraries, keyed and cached), :mod:`~liftsim.ocp.backend.toolchain`
 (the C compiler, optimisation levels, the background -O1 build) and
-:mod:`~liftsim.ocp.backend.cache` (what the cache folder holds).
+:mod:`~liftsim.ocp.backend.cache` (what the cache folder holds). The strategy
+holds one handle of its own, :mod:`~liftsim.ocp.backend.stop_flag`, which
+the fatrop oracles' Jacobians read: through it a solve running in process is
+stopped, or moved into a forked child.
 
 It knows nothing of the lift: it imports neither :mod:`liftsim.ocp.formulation`
 nor :mod:`liftsim.ocp.strategy`.

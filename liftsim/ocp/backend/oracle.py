@@ -41,6 +41,7 @@ import numpy as np
 
 from liftsim.errors import InputError
 from liftsim.ocp.backend import kernels
+from liftsim.ocp.backend.stop_flag import stop_flag
 
 #: Plugins whose signatures :func:`nlp_oracle` knows.
 SOLVERS = ("ipopt", "fatrop")
@@ -146,13 +147,20 @@ def nlp_oracle(nlp: dict, derivatives: NlpDerivatives, solver: str = "ipopt", *,
     if kernels.compilation_disabled() or kernels.find_compiler() is None:
         return _expanded(oracle)
     lam = [x, p, d.lam_f, d.lam_g]
+    jac_g = d.jac_g
+    # fatrop's Jacobian reads the process's stop flag, so that a solve in this
+    # process can be stopped (IPOPT takes an iteration callback instead).
+    stop = stop_flag(cache_dir) if solver == "fatrop" else None
+    if stop is not None:
+        jac_g = jac_g * stop.scale(x[0])
+        link = (*link, stop.library)
     grad_lag = d.lam_f * d.grad_f + ca.mtimes(d.jac_g.T, d.lam_g)
     grad_lag_p = (ca.gradient(d.lam_f * f + ca.dot(d.lam_g, g), p) if d.grad_lag_p is None
                   else d.grad_lag_p)
     common = [
         ca.Function("nlp_f", [x, p], [f], io[0], ["f"]),
         ca.Function("nlp_g", [x, p], [g], io[0], ["g"]),
-        ca.Function("nlp_jac_g", [x, p], [g, d.jac_g], io[0], ["g", "jac_g_x"]),
+        ca.Function("nlp_jac_g", [x, p], [g, jac_g], io[0], ["g", "jac_g_x"]),
         ca.Function("nlp_grad", lam, [f, g, grad_lag, grad_lag_p], io[1],
                     ["f", "g", "grad_gamma_x", "grad_gamma_p"]),
     ]

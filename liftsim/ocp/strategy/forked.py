@@ -28,7 +28,7 @@ import sys
 import threading
 import time as _time
 from collections.abc import Callable, Iterable
-from typing import Any
+from typing import Any, NoReturn
 
 #: Message kinds on a child's pipe: a piece of printed text, the call's result.
 _TEXT, _RESULT, _ERROR = b"T", b"R", b"E"
@@ -67,7 +67,7 @@ class _PipeStream:
     """
 
     def __init__(self, fd: int) -> None:
-        self._fd = fd
+        self.fd = fd
         self._pieces: list[str] = []
 
     def write(self, text: str) -> int:
@@ -80,7 +80,7 @@ class _PipeStream:
         """Send what was written since the last line went."""
         if self._pieces:
             text, self._pieces = "".join(self._pieces), []
-            _send(self._fd, _TEXT, text.encode("utf-8", "replace"))
+            _send(self.fd, _TEXT, text.encode("utf-8", "replace"))
 
     def isatty(self) -> bool:
         return False
@@ -106,6 +106,19 @@ class Child:
         self.pid = pid
         self.fd = read
         self.ended: float | None = None
+
+    @classmethod
+    def adopted(cls, pid: int, fd: int, started: float) -> Child:
+        """A child forked by other code (a solve the stop flag moved) that writes to ``fd``.
+
+        Args:
+            pid: the child's process id
+            fd: the read end of the pipe it writes its messages to
+            started: when its work started [s, ``time.perf_counter``]
+        """
+        child = cls.__new__(cls)
+        child.pid, child.fd, child.started, child.ended = pid, fd, started, None
+        return child
 
     def read(self) -> tuple[str, Any] | None:
         """The next message, once :func:`ready` has named this child.
@@ -191,19 +204,35 @@ def ready(children: Iterable[Child], timeout: float | None = None) -> list[Child
     return [by_fd[fd] for fd in readable]
 
 
+class PipeWriter(_PipeStream):
+    """The writing end of a child forked by other code: its text, then its result.
+
+    Args:
+        fd: the write end of the pipe (the parent reads the other with :meth:`Child.adopted`)
+    """
+
+    def finish(self, call: Callable[[], Any]) -> NoReturn:
+        """Send what ``call`` returns (or the error it raises) and end this process."""
+        _finish(self, call)
+
+
 def _serve(fd: int, call: Callable[[], Any]) -> None:
     """The child's whole life: run ``call`` with stdout to the pipe, send the result, exit."""
+    stream = _PipeStream(fd)
+    sys.stdout = stream  # type: ignore[assignment]
+    _finish(stream, call)
+
+
+def _finish(stream: _PipeStream, call: Callable[[], Any]) -> NoReturn:
     code = 0
     try:
-        stream = _PipeStream(fd)
-        sys.stdout = stream  # type: ignore[assignment]
         result = call()
         stream.flush()
-        _send(fd, _RESULT, pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL))
+        _send(stream.fd, _RESULT, pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL))
     except BaseException as error:  # noqa: BLE001 - everything must reach the parent
         code = 1
         try:
-            _send(fd, _ERROR, f"{type(error).__name__}: {error}".encode())
+            _send(stream.fd, _ERROR, f"{type(error).__name__}: {error}".encode())
         except OSError:
             pass
     finally:

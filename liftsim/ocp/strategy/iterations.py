@@ -100,6 +100,11 @@ class IpoptReport(ca.Callback):
         return [1 if late else 0]
 
 
+#: What CasADi prints when a stop requested through
+#: :mod:`liftsim.ocp.backend.stop_flag` ends a fatrop solve.
+_STOPPED = "Structure mismatch: gap-closing constraints"
+
+
 class FatropReport:
     """Stands in for ``sys.stdout`` while fatrop runs, reporting its iteration rows.
 
@@ -126,6 +131,9 @@ class FatropReport:
                  on_row: Callable[[int, float, bool], None] | None = None) -> None:
         self.stage, self.progress, self.echo, self.on_row = stage, progress, echo, on_row
         self.iterations = 0
+        #: takes the text instead, when it returns True (a solve moved into a
+        #: forked child sends its table on: :mod:`liftsim.ocp.backend.stop_flag`)
+        self.divert: Callable[[str], bool] | None = None
         self._pending = ""
         self._in_banner = self._in_timers = False
         self._stream: TextIO | None = None
@@ -161,6 +169,8 @@ class FatropReport:
     # -- the file interface fatrop's output arrives through -----------------------------
     def write(self, text: str) -> int:
         """Take text in any pieces; whole lines are sorted as they complete."""
+        if self.divert is not None and self.divert(text):
+            return len(text)
         lines = (self._pending + text).split("\n")
         self._pending = lines.pop()
         for line in lines:
@@ -213,6 +223,8 @@ class FatropReport:
             if self.on_row is not None:
                 self.on_row(iteration, objective, restoration)
             return True
+        if text.startswith("Uncaught Exception:") and _STOPPED in text:
+            return True  # a stop requested through liftsim's stop flag
         if text.startswith("operation") and "time (s)" in text:
             self._in_timers = True
             return True

@@ -35,6 +35,8 @@ another, without the stop (:func:`liftsim.ocp.strategy.forked.usable`).
 
 from __future__ import annotations
 
+import functools
+import os
 import time as _time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -43,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from liftsim.body.dynamics import Dynamics
+from liftsim.ocp.backend.stop_flag import StopFlag, stop_flag
 from liftsim.ocp.strategy import forked, warm
 from liftsim.ocp.strategy.atlas import AtlasLift
 from liftsim.ocp.strategy.iterations import FatropReport
@@ -60,6 +63,10 @@ WATCH_FROM = 10
 #: them has run this many iterations: half of all lifts converge from their
 #: first start within 22, and a fork and the copies it makes cost 10-20 ms.
 SPARE_AFTER = 20
+#: The first start runs in this process for this many iterations, then moves
+#: into a forked child (:func:`_in_process`): 70 % of the benchmark's lifts
+#: converged from their first start within 30 (median 22).
+MOVE_AFTER = 30
 
 
 @dataclass
@@ -132,6 +139,16 @@ def _forked(run: StageRunner, dynamics: Dynamics, queue: list[AtlasLift], proces
     share = forked.WallShare()
     converged = 0
     try:
+        stop = stop_flag()
+        if stop is not None and not run.out_of_time():
+            head = queue.pop(0)
+            stage = _in_process(run, dynamics, head, stop, running,
+                                movable=bool(queue) and processes >= 2)
+            if stage is not None:  # else it moved into a child, now running[0]
+                converged += stage.success
+                if converged >= wanted:
+                    _drop(running, queue)
+                yield head, stage
         while True:
             # The head's answer first: launching the next start before it is
             # seen would fork (and build) a start that a converged head makes moot.
@@ -144,20 +161,127 @@ def _forked(run: StageRunner, dynamics: Dynamics, queue: list[AtlasLift], proces
                 if not running[0].done:
                     _read(running)
                     continue
-            head = running.pop(0)
-            stage = _stage(run, head, share.of(head.child))
+            head_entry = running.pop(0)
+            stage = _stage(run, head_entry, share.of(head_entry.child))
             if stage.success:
                 converged += 1
                 if converged >= wanted:
-                    for other in running:
-                        other.child.kill()
-                    running.clear()
-                    queue.clear()
-            yield head.lift, stage
+                    _drop(running, queue)
+            yield head_entry.lift, stage
     finally:
         for other in running:
             other.child.kill()
         forked.collect()
+
+
+def _drop(running: list[_Running], queue: list[AtlasLift]) -> None:
+    """Kill the starts still running and forget the rest: enough have converged."""
+    for other in running:
+        other.child.kill()
+    running.clear()
+    queue.clear()
+
+
+def _in_process(run: StageRunner, dynamics: Dynamics, lift: AtlasLift, stop: StopFlag,
+                running: list[_Running], movable: bool) -> SolvedStage | None:
+    """The first start's first budget, run in this process and watched through the stop flag.
+
+    A solve in a forked child costs more than the same solve here (36 ms at the
+    median of the benchmark's lifts): the child's first writes to the pages it
+    shares with this process are copies. So the first start runs here, where
+    about 70 % of all lifts converge within :data:`MOVE_AFTER` iterations. A
+    start heading into a poorer optimum is stopped as in a child. One still
+    running after :data:`MOVE_AFTER` iterations (when ``movable``: a next start
+    and a second process exist) moves into a forked child, where it goes on
+    iterate for iterate, so that this process can launch the next start beside
+    it; it is then appended to ``running`` and None is returned.
+    """
+    problem, w, schedule = warm.first_stage(run, dynamics, lift)
+    call = run.prepare("warm", problem, "fatrop", w, True, schedule,
+                       run.stage_bounds(problem, schedule),
+                       warm.warm_iteration_budget(run.options.intervals))
+    watch = _Watch(stop, MOVE_AFTER if movable else None)
+    report = FatropReport("warm", run.progress, echo=run.options.verbose, on_row=watch.row)
+    read, write = os.pipe() if movable else (-1, -1)
+    here = os.getpid()
+    writer = forked.PipeWriter(write)
+    # In the child a move forked, the table goes to the pipe.
+    report.divert = lambda text: os.getpid() != here and writer.write(text) >= 0
+    solver = call.nlpsol()
+    start = _time.perf_counter()
+    sol = None
+    try:
+        with report:
+            sol = solver(**call.args)
+    except RuntimeError as error:
+        if os.getpid() != here:  # never back into the parent's code
+            writer.finish(functools.partial(_raise, error))
+        if watch.asked is None:
+            stop.clear()
+            _close(read, write)
+            raise
+    if os.getpid() != here:  # the moved solve ended, in the child: answer, exit
+        elapsed = _time.perf_counter() - start
+        writer.finish(lambda: (_outputs(sol), solver.stats(), elapsed))
+    elapsed = _time.perf_counter() - start
+    moved = stop.moved()
+    stop.clear()
+    if sol is not None:
+        _close(read, write)
+        return run.record(call, sol, solver.stats(), elapsed)
+    if watch.asked == "move" and moved is not None:
+        os.close(write)
+        child = forked.Child.adopted(moved, read, start)
+        entry = _Running(lift, call, child, FatropReport("warm", run.progress,
+                                                          echo=run.options.verbose),
+                         start_objective=watch.first, last_objective=watch.last,
+                         rows=watch.rows)
+        entry.report.on_row = entry.watch
+        running.append(entry)
+        return None
+    _close(read, write)
+    return run.stopped(call, watch.stopped or "stopped", watch.rows, watch.last, elapsed)
+
+
+def _raise(error: BaseException) -> None:
+    raise error
+
+
+def _close(*fds: int) -> None:
+    for fd in fds:
+        if fd >= 0:
+            os.close(fd)
+
+
+class _Watch:
+    """The rows of the first start's table, read in this process while it runs."""
+
+    def __init__(self, stop: StopFlag, move_after: int | None) -> None:
+        self.stop, self.move_after = stop, move_after
+        self.rows = 0
+        self.first: float | None = None
+        self.last = float("nan")
+        #: "stop" or "move", once asked of the stop flag
+        self.asked: str | None = None
+        self.stopped: str | None = None
+
+    def row(self, iteration: int, objective: float, restoration: bool) -> None:
+        """One row: stop a start heading into a poorer optimum, move a slow one."""
+        self.rows += 1
+        self.last = objective
+        if self.asked is not None:
+            return
+        if self.first is None and not restoration:
+            self.first = objective
+        elif (not restoration and iteration >= WATCH_FROM and self.first is not None
+              and self.first > 0 and objective > POORER_OPTIMUM * self.first):
+            self.stop.request()
+            self.asked = "stop"
+            self.stopped = (f"stopped: objective {objective / self.first:.2f} x its start's "
+                            f"at iteration {iteration}, heading into a poorer optimum")
+        elif self.move_after is not None and self.rows >= self.move_after:
+            self.stop.move()
+            self.asked = "move"
 
 
 def _room(running: list[_Running], processes: int) -> bool:
@@ -191,9 +315,13 @@ def _solve(call: StageCall) -> tuple[dict, dict, float]:
     start = _time.perf_counter()
     sol = solver(**call.args)
     elapsed = _time.perf_counter() - start
+    return _outputs(sol), solver.stats(), elapsed
+
+
+def _outputs(sol: dict) -> dict:
+    """A solver's outputs as plain arrays (they pickle)."""
     return ({k: np.array(sol[k]).ravel() for k in ("x", "lam_g", "lam_x")}
-            | {"f": float(sol["f"])},
-            solver.stats(), elapsed)
+            | {"f": float(sol["f"])})
 
 
 def _read(running: list[_Running]) -> None:
