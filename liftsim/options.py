@@ -199,16 +199,19 @@ class Options:
             8 nearest starts reached on 12 lifts (32 % at worst), 2 with 2.
             A larger value costs about that many times the solver time; the
             atlas's own lifts are solved with 4 (:mod:`liftsim.sweep.atlas_build`)
-        start_processes: how many atlas starts' first budgets run at once, each
-            in a process forked from this one, where a start whose objective
-            rises above twice its start's value (heading into a poorer optimum)
-            is stopped (:mod:`liftsim.ocp.strategy.parallel_starts`); the answer
-            is still the first start, in rank order, that converges. 1: one at
-            a time, with that stop; 0: in this process, without it (as off
-            Linux, with IPOPT, or while another thread runs: a sweep's
-            worker processes and a Jupyter kernel run threads, so their starts
-            run in process). With 2 or more, the diagnosis of a task no start
-            solves also tries that many rule families at once
+        start_processes: how many atlas starts' first budgets run at once
+            (:mod:`liftsim.ocp.strategy.parallel_starts`). The first runs in
+            this process; with 2 or more, one still running after 30
+            iterations moves into a forked process and the next starts
+            beside it, each in a process of its own. A start whose objective
+            rises above twice its start's value (heading into a poorer
+            optimum) is stopped, and the answer is still the first start, in
+            rank order, that converges. 1: one at a time, the later ones
+            each in a forked process; 0: one at a time, all in this process
+            (as off Linux, or while another thread runs: a sweep's worker
+            processes and a Jupyter kernel run threads). With 2 or
+            more, the diagnosis of a task no start solves also tries that
+            many rule families at once
             (:mod:`liftsim.ocp.strategy.parallel_diagnosis`). Default 2, for
             the two cores of the reference machine
         lift_time_ladder: whether a lift that no start solves is tried again

@@ -249,3 +249,19 @@ def test_a_requested_stop_ends_a_fatrop_solve_at_its_next_iteration(tmp_path, mo
     assert nlpsol.stats()["success"]
     np.testing.assert_allclose(float(again["f"]), _solve(_reference(nlp), "fatrop")["f"][0],
                                rtol=1e-7)
+
+
+@needs_compiler
+def test_the_stop_flag_comes_back_when_the_cache_is_cleared(tmp_path):
+    from liftsim.ocp.backend.stop_flag import stop_flag
+
+    flag = stop_flag(tmp_path)
+    flag.library.path.unlink()
+    again = stop_flag(tmp_path)
+    assert again.library.path.exists()
+    again.request()
+    try:  # one flag still: the object loaded first answers for both
+        assert flag.requested and again.requested
+    finally:
+        again.clear()
+    assert not flag.requested

@@ -132,12 +132,14 @@ def _check_d164_short() -> None:
     assert forked_.extra["criterion"]["effort"] == pytest.approx(
         alone.extra["criterion"]["effort"], rel=1e-9)
     np.testing.assert_allclose(forked_.q, alone.q, atol=1e-9)
-    # the same start answers; the first one ran its budget in process, stopped here
+    # the same start answers; the first one is stopped, in process, with or without
+    # processes, well before its budget
     assert forked_.extra["warm_start"]["name"] == alone.extra["warm_start"]["name"]
-    first = forked_.stages[0]
-    assert first.status == "solver_error" and "poorer optimum" in first.return_status
-    assert first.iterations < alone.stages[0].iterations
-    assert forked_.iterations < alone.iterations
+    for sol in (alone, forked_):
+        first = sol.stages[0]
+        assert first.status == "solver_error" and "poorer optimum" in first.return_status
+        assert first.iterations < MOVE_AFTER
+    assert forked_.iterations == alone.iterations
     # the stages' times add up to no more than the solve's wall time
     assert sum(s.solve_time_s for s in forked_.stages) <= forked_.solve_time_s + 1e-9
     _no_child_left(pids)

@@ -22,8 +22,9 @@ Two requests, each read at that next evaluation:
   :meth:`StopFlag.moved` gives the child's pid; None if the fork failed, in
   which case the solve simply went on here.
 
-The flag is the process's: use it only while exactly one fatrop solve runs, in
-a process with one thread, and :meth:`StopFlag.clear` it before the next.
+The flag is the process's, one for every cache folder: use it only while
+exactly one fatrop solve runs, in a process with one thread, and
+:meth:`StopFlag.clear` it before the next.
 
 The library is a few lines of C built once into the kernel cache folder (it
 links the oracles that call it). Without a compiler, :func:`stop_flag` is
@@ -97,9 +98,7 @@ class StopFlag:
 
     @property
     def _handle(self) -> ctypes.CDLL:
-        # The same file as the external's: the dynamic loader hands back the
-        # object already loaded, so both see one flag.
-        return _cdll(str(self.library.path))
+        return _process_handle(str(self.library.path))
 
     def request(self) -> None:
         """Stop the fatrop solve running now at its next Jacobian evaluation."""
@@ -131,11 +130,21 @@ class StopFlag:
         return 1 + self.gate(anchor)
 
 
-@functools.lru_cache(maxsize=8)
-def _cdll(path: str) -> ctypes.CDLL:
-    handle = ctypes.CDLL(path)
-    handle.liftsim_stop_moved.restype = ctypes.c_long
-    return handle
+_handles: list[ctypes.CDLL] = []
+
+
+def _process_handle(path: str) -> ctypes.CDLL:
+    """The process's one flag: the first stop library loaded.
+
+    Every build has the same soname, and the dynamic loader resolves an oracle's
+    need for it to the object of that name loaded first, whichever folder the
+    oracle is in; this handle is that object (the same file, the first time).
+    """
+    if not _handles:
+        handle = ctypes.CDLL(path)
+        handle.liftsim_stop_moved.restype = ctypes.c_long
+        _handles.append(handle)
+    return _handles[0]
 
 
 @functools.lru_cache(maxsize=8)
@@ -153,6 +162,7 @@ def _load(folder: Path) -> StopFlag | None:
                 if not path.exists():
                     _build(compiler.command, folder, name)
         gate = ca.external(GATE, str(path))
+        _process_handle(str(path))
     except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
         log.warning("the stop flag's library did not build (%s): stages cannot be stopped "
                     "in this process", exc)
@@ -178,5 +188,9 @@ def stop_flag(cache_dir: Path | None = None) -> StopFlag | None:
     None when compiling is off or impossible: oracles are then not compiled
     either, and no stage can be stopped in this process.
     """
-    folder = Path(cache_dir) if cache_dir is not None else kernels.cache_directory()
-    return _load(folder.resolve())
+    folder = (Path(cache_dir) if cache_dir is not None else kernels.cache_directory()).resolve()
+    flag = _load(folder)
+    if flag is not None and not flag.library.path.exists():  # the cache was cleared
+        _load.cache_clear()
+        flag = _load(folder)
+    return flag

@@ -1,4 +1,4 @@
-"""The atlas starts' first budgets: several at once, each in a forked process, each watched.
+"""The atlas starts' first budgets: watched row by row, the next one beside a slow one.
 
 A solve tries its ranked atlas starts in turn until one converges
 (:func:`liftsim.ocp.strategy.search._from_atlas`). Across the population
@@ -12,15 +12,18 @@ which start answers nor its iterates:
   that converged and 84 that did not), no start that converged ever had an
   objective above 1.62 times its start's (:data:`POORER_OPTIMUM`), while 23
   of the failing ones passed twice their start's, after 12-65 iterations,
-  and never came back within their budget. fatrop cannot be stopped from
-  within this process, so each first budget runs in a child forked from it
-  (:mod:`liftsim.ocp.strategy.forked`), whose iteration table the parent reads
-  row by row, and which it kills when the rule says so.
-* **The next start runs beside it.** With ``Options.start_processes`` = 2 the
-  second-ranked start runs on the second core while the first does. The
-  answer is still the first start, in rank order, that converges: a later
-  start's stage waits until every start before it has failed, and is killed,
-  unread, once one before it converged.
+  and never came back within their budget. A start running in this process
+  is stopped through :mod:`liftsim.ocp.backend.stop_flag`; one in a forked
+  child (:mod:`liftsim.ocp.strategy.forked`), whose table the parent reads
+  row by row, is killed.
+* **The next start runs beside a slow one.** The first start runs in this
+  process (a solve in a child costs more: :func:`_in_process`). With
+  ``Options.start_processes`` >= 2, one still running after
+  :data:`MOVE_AFTER` iterations moves into a forked child, where it runs on
+  unchanged, and the second-ranked start is forked beside it on the second
+  core. The answer is still the first start, in rank order, that converges:
+  a later start's stage waits until every start before it has failed, and
+  is killed, unread, once one before it converged.
 
 Each stage's statistics count the wall time it added to the solve (a stage
 that ran beside the one before it counts only its time after that one
@@ -28,9 +31,10 @@ ended), so the stages' times still add up to the solve's. A stage killed
 unread is not in the statistics at all.
 
 Off Linux, with another thread running (the background kernel build, a
-sweep worker's watch, a Jupyter kernel), with IPOPT as the solver or with
-``start_processes`` = 0, the first budgets run in this process one after
-another, without the stop (:func:`liftsim.ocp.strategy.forked.usable`).
+sweep worker's watch, a Jupyter kernel) or with ``start_processes`` = 0, the
+first budgets run in this process one after another, each still stopped by
+the rule (:func:`liftsim.ocp.strategy.forked.usable`); with IPOPT as the
+solver, or without a C compiler (no stop flag), they run to their budgets.
 """
 
 from __future__ import annotations
@@ -122,15 +126,22 @@ def first_budgets(run: StageRunner, dynamics: Dynamics, lifts: Sequence[AtlasLif
         exhausted, the caller stops, or the time is up.
     """
     processes = run.options.start_processes
-    if processes == 0 or run.options.solver != "fatrop" or not forked.usable():
-        for lift in lifts:
-            if run.out_of_time():
-                return
-            problem, w, schedule = warm.first_stage(run, dynamics, lift)
-            yield lift, run.run("warm", problem, w, schedule, warm=True, fallback=False,
-                                max_iterations=warm.warm_iteration_budget(run.options.intervals))
+    fatrop = run.options.solver == "fatrop"
+    if processes > 0 and fatrop and forked.usable():
+        yield from _forked(run, dynamics, list(lifts), processes, wanted)
         return
-    yield from _forked(run, dynamics, list(lifts), processes, wanted)
+    stop = stop_flag() if fatrop else None
+    for lift in lifts:
+        if run.out_of_time():
+            return
+        if stop is not None:
+            stage = _in_process(run, dynamics, lift, stop, [], movable=False)
+            assert stage is not None  # nothing moves
+            yield lift, stage
+            continue
+        problem, w, schedule = warm.first_stage(run, dynamics, lift)
+        yield lift, run.run("warm", problem, w, schedule, warm=True, fallback=False,
+                            max_iterations=warm.warm_iteration_budget(run.options.intervals))
 
 
 def _forked(run: StageRunner, dynamics: Dynamics, queue: list[AtlasLift], processes: int,
