@@ -19,6 +19,8 @@ forked processes, side by side),
 ``atlas.json``), :mod:`~liftsim.ocp.strategy.waypoints` (the way out from under
 a table) and :mod:`~liftsim.ocp.strategy.assemble` (the Solution).
 
-It builds on :mod:`liftsim.ocp.formulation` and never reaches into
-:mod:`liftsim.ocp.backend` itself.
+It builds on :mod:`liftsim.ocp.formulation` and reaches into
+:mod:`liftsim.ocp.backend` for one thing only, the stop flag
+(:mod:`~liftsim.ocp.backend.stop_flag`) that stops a fatrop solve running
+in process, or moves it into a forked child.
 """

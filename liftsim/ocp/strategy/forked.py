@@ -1,14 +1,18 @@
 """One solver call in a forked process of its own, its printed lines sent back as they come.
 
-fatrop takes no iteration callback and cannot be interrupted: an exception
-raised from the stream its table is printed to is swallowed, and CasADi's
-fatrop interface never checks for signals. A stage heading into a poorer
-optimum therefore runs its whole iteration budget when it runs in this
-process. Forked from this process, with its solver already built, a call runs
-in a child that shares every loaded kernel; the child's Python ``sys.stdout``
-(through which CasADi prints fatrop's table) becomes a pipe, so the parent
-reads the table row by row while the child works and can kill it between two
-rows. A fork of a 180 MB liftsim process costs 4-5 ms.
+fatrop takes no iteration callback, and neither an exception raised from the
+stream its table is printed to nor a signal interrupts it. In this process a
+stage is stopped through :mod:`liftsim.ocp.backend.stop_flag`; a stage run
+beside another must run in a child. Forked from this process, with its
+solver already built, a call runs in a child that shares every loaded
+kernel; the child's Python ``sys.stdout`` (through which CasADi prints
+fatrop's table) becomes a pipe, so the parent reads the table row by row
+while the child works and can kill it between two rows. A fork of a 180 MB
+liftsim process costs 4-5 ms, but the child's first writes to the pages it
+shares with the parent are copies: a solve there costs more than here (36 ms
+at the benchmark's median). A solve the stop flag moved into a child that it
+forked itself is taken over with :meth:`Child.adopted` and
+:class:`PipeWriter`.
 
 :func:`usable` says whether forking is safe here: on Linux (macOS's system
 libraries do not survive a fork once initialised, which is why Python spawns
