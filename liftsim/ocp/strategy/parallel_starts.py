@@ -103,11 +103,18 @@ class _Running:
         if self.start_objective is None:
             self.start_objective = objective
             return
-        f0 = self.start_objective
-        if iteration >= WATCH_FROM and f0 > 0 and objective > POORER_OPTIMUM * f0:
+        reason = _poorer_optimum(self.start_objective, iteration, objective)
+        if reason is not None:
             self.child.kill()
-            self.stopped = (f"stopped: objective {objective / f0:.2f} x its start's at "
-                            f"iteration {iteration}, heading into a poorer optimum")
+            self.stopped = reason
+
+
+def _poorer_optimum(start: float, iteration: int, objective: float) -> str | None:
+    """Why a start whose table began at ``start`` is stopped at this row, or None."""
+    if iteration >= WATCH_FROM and start > 0 and objective > POORER_OPTIMUM * start:
+        return (f"stopped: objective {objective / start:.2f} x its start's at "
+                f"iteration {iteration}, heading into a poorer optimum")
+    return None
 
 
 def first_budgets(run: StageRunner, dynamics: Dynamics, lifts: Sequence[AtlasLift],
@@ -216,8 +223,8 @@ def _in_process(run: StageRunner, dynamics: Dynamics, lift: AtlasLift, stop: Sto
     read, write = os.pipe() if movable else (-1, -1)
     here = os.getpid()
     writer = forked.PipeWriter(write)
-    # In the child a move forked, the table goes to the pipe.
-    report.divert = lambda text: os.getpid() != here and writer.write(text) >= 0
+    if movable:  # in the child a move forked, the table goes to the pipe
+        report.divert = lambda text: os.getpid() != here and writer.write(text) >= 0
     solver = call.nlpsol()
     start = _time.perf_counter()
     sol = None
@@ -231,10 +238,9 @@ def _in_process(run: StageRunner, dynamics: Dynamics, lift: AtlasLift, stop: Sto
             stop.clear()
             _close(read, write)
             raise
-    if os.getpid() != here:  # the moved solve ended, in the child: answer, exit
-        elapsed = _time.perf_counter() - start
-        writer.finish(lambda: (_outputs(sol), solver.stats(), elapsed))
     elapsed = _time.perf_counter() - start
+    if os.getpid() != here:  # the moved solve ended, in the child: answer, exit
+        writer.finish(lambda: (_outputs(sol), solver.stats(), elapsed))
     moved = stop.moved()
     stop.clear()
     if sol is not None:
@@ -282,14 +288,14 @@ class _Watch:
         self.last = objective
         if self.asked is not None:
             return
+        reason = None
         if self.first is None and not restoration:
             self.first = objective
-        elif (not restoration and iteration >= WATCH_FROM and self.first is not None
-              and self.first > 0 and objective > POORER_OPTIMUM * self.first):
+        elif not restoration and self.first is not None:
+            reason = _poorer_optimum(self.first, iteration, objective)
+        if reason is not None:
             self.stop.request()
-            self.asked = "stop"
-            self.stopped = (f"stopped: objective {objective / self.first:.2f} x its start's "
-                            f"at iteration {iteration}, heading into a poorer optimum")
+            self.asked, self.stopped = "stop", reason
         elif self.move_after is not None and self.rows >= self.move_after:
             self.stop.move()
             self.asked = "move"
