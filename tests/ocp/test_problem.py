@@ -63,6 +63,16 @@ def test_derivatives_equal_algorithmic_differentiation(problem):
         np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-9 * max(1.0, np.abs(a).max()))
 
 
+def test_the_objective_gradient_is_dense(problem):
+    """CasADi's fatrop interface copies the gradient as a dense vector.
+
+    A gradient with structural zeros (the stage kernels differentiate through the
+    motion inside the interval) put its entries in the wrong places there, and
+    the paper lift's first start ran off to a poorer optimum.
+    """
+    assert problem._derivatives.grad_f.sparsity().is_dense()
+
+
 def test_rows_depend_on_their_own_stage_only(problem):
     """Stage k's rows see z_k only; its gap rows z_k and x_{k+1}: the stage order fatrop needs."""
     sp = ca.DM(problem._derivatives.jac_g.sparsity(), 1)

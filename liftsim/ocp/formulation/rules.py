@@ -187,7 +187,8 @@ class StageView:
         jerk: the interval's jerk (None at the last node)
         variables: declared so far
         probes: numeric quantities the initial guess needs, by name (SX of the
-            state and jerk only)
+            state and jerk, and of the motion inside the interval, which the
+            stage's functions substitute)
     """
 
     structure: Structure
