@@ -61,6 +61,11 @@ class NlpDerivatives:
         grad_lag_p: gradient of the same Lagrangian with respect to p (np x 1);
             None derives it by AD, which needs the graph's functions to have
             derivatives (a compiled kernel has none)
+        grad_lag: gradient of the Lagrangian with respect to x (nx x 1), when
+            the graph has it cheaper than ``lam_f grad_f + jac_g' lam_g`` (None:
+            that product)
+        hess_full: the whole symmetric Hessian, when the graph has it (None:
+            mirrored from ``hess_lag``); fatrop reads the whole matrix
     """
 
     lam_f: ca.MX
@@ -69,6 +74,8 @@ class NlpDerivatives:
     jac_g: ca.MX
     hess_lag: ca.MX
     grad_lag_p: ca.MX | None = None
+    grad_lag: ca.MX | None = None
+    hess_full: ca.MX | None = None
 
 
 def place_blocks(blocks: ca.MX, block: ca.Sparsity, offsets: Sequence[tuple[int, int]],
@@ -154,7 +161,8 @@ def nlp_oracle(nlp: dict, derivatives: NlpDerivatives, solver: str = "ipopt", *,
     if stop is not None:
         jac_g = jac_g * stop.scale(x[0])
         link = (*link, stop.library)
-    grad_lag = d.lam_f * d.grad_f + ca.mtimes(d.jac_g.T, d.lam_g)
+    grad_lag = (d.lam_f * d.grad_f + ca.mtimes(d.jac_g.T, d.lam_g) if d.grad_lag is None
+                else d.grad_lag)
     grad_lag_p = (ca.gradient(d.lam_f * f + ca.dot(d.lam_g, g), p) if d.grad_lag_p is None
                   else d.grad_lag_p)
     common = [
@@ -171,7 +179,8 @@ def nlp_oracle(nlp: dict, derivatives: NlpDerivatives, solver: str = "ipopt", *,
             ca.Function("nlp_hess_l", lam, [upper], io[1], ["triu_hess_gamma_x_x"]),
         ]
     else:
-        full = upper + upper.T - ca.diag(ca.diag(upper))
+        full = (upper + upper.T - ca.diag(ca.diag(upper)) if d.hess_full is None
+                else d.hess_full)
         own = [
             ca.Function("nlp_grad_f", [x, p], [d.grad_f], io[0], ["grad_f_x"]),
             ca.Function("nlp_hess_l", lam, [grad_lag, full], io[1],

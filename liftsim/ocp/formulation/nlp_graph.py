@@ -114,11 +114,18 @@ def nlp_graph(kernel: dict, lay: Layout, n_params: int) -> tuple[dict, NlpDeriva
     lam_stage = [body, pm, weights, ca.repmat(lam_f, 1, n), -lam_body[:lay.nx, :],
                  lam_body[lay.nx:, :]]
     lam_last = [last, p, 1.0, lam_f, lam_g[n * (lay.nx + lay.nc):]]
-    hz, hz_last = k["hess"].map(n)(*lam_stage), kl["hess"](*lam_last)
+    (hz, gz), (hz_last, gz_last) = k["hess"].map(n)(*lam_stage), kl["hess"](*lam_last)
     grad_p = ca.sum2(k["grad_p"].map(n)(*lam_stage)) + kl["grad_p"](*lam_last)
     hess = (place_blocks(hz, k["hess"].sparsity_out(0), [(lay.z0(i), lay.z0(i))
                                                          for i in range(n)], (lay.nw, lay.nw))
             + place_blocks(hz_last, kl["hess"].sparsity_out(0), [(lay.z0(n), lay.z0(n))],
                            (lay.nw, lay.nw)))
+    # The stages' Lagrangian gradients come with their Hessians (one reverse sweep),
+    # so fatrop's Hessian call needs no Jacobian; the gap rows add lam at x_{k+1}.
+    grad_lag = (place_blocks(gz, k["hess"].sparsity_out(1), at_z, (lay.nw, 1))
+                + place_blocks(gz_last, kl["hess"].sparsity_out(1), [(lay.z0(n), 0)],
+                               (lay.nw, 1))
+                + ca.mtimes(identity.T, lam_g))
     return ({"x": w, "p": p, "f": f, "g": g},
-            NlpDerivatives(lam_f, lam_g, grad_f, jac_g, hess, grad_p))
+            NlpDerivatives(lam_f, lam_g, grad_f, jac_g, ca.triu(hess), grad_p,
+                           grad_lag=grad_lag, hess_full=hess))

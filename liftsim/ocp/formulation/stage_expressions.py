@@ -8,7 +8,8 @@ its rows, from every rule of :data:`liftsim.ocp.formulation.rules.RULES` that ap
 last node is a stage without jerk or transition.
 
 :meth:`StageExpressions.functions` writes one stage out as the functions the
-kernel library holds: its value, its Jacobian, the Hessian of its Lagrangian,
+kernel library holds: its value, its Jacobian, the Hessian of its Lagrangian
+(the whole block, and the Lagrangian's gradient beside it),
 the gradient of that Lagrangian in the parameters and the rules' probes.
 """
 
@@ -219,9 +220,10 @@ class StageExpressions:
             jac_outs.insert(1, jacobian(d["next"]))
             lam_in.insert(1, lam_next)
         jac = ca.Function(name + "_jac", [z, p, weight], jac_outs, {"cse": True})
-        hess_y = ca.hessian(lag, y)[0]
+        hess_y, grad_y = ca.hessian(lag, y)
         hess = ca.Function(name + "_hess", [z, p, weight, *lam_in],
-                           [ca.triu(in_z(ca.mtimes([to_z.T, hess_y, to_z])))], {"cse": True})
+                           [in_z(ca.mtimes([to_z.T, hess_y, to_z])),
+                            ca.densify(in_z(ca.mtimes(to_z.T, grad_y)))], {"cse": True})
         grad_p = ca.Function(name + "_grad_p", [z, p, weight, *lam_in],
                              [ca.gradient(in_z(lag), p)], {"cse": True})
         probes = ca.Function(name + "_probes", [z, p],
