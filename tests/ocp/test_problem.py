@@ -43,7 +43,10 @@ def _point(problem: StageProblem, rng: np.random.Generator) -> tuple[np.ndarray,
 
 
 def test_derivatives_equal_algorithmic_differentiation(problem):
-    """The assembled gradients, Jacobian and Hessian equal CasADi's AD of the NLP."""
+    """The assembled gradients, Jacobian and Hessian equal CasADi's AD of the NLP.
+
+    So do the constraints as the Jacobian's calls compute them.
+    """
     rng = np.random.default_rng(3)
     # AD needs the SX kernels; the problem's own derivatives call the compiled ones.
     e, d = nlp_graph(problem._sx_functions(), problem.layout, problem.np)
@@ -52,10 +55,11 @@ def test_derivatives_equal_algorithmic_differentiation(problem):
     lag = lam_f * e["f"] + ca.dot(lam_g, e["g"])
     ad = ca.Function("ad", [w, p, lam_f, lam_g], [
         ca.gradient(e["f"], w), ca.jacobian(e["g"], w), ca.triu(ca.hessian(lag, w)[0]),
-        ca.gradient(lag, p), ca.gradient(lag, w), ca.hessian(lag, w)[0]])
+        ca.gradient(lag, p), ca.gradient(lag, w), ca.hessian(lag, w)[0], e["g"]])
     e, d = problem._expressions, problem._derivatives
     mine = ca.Function("mine", [e["x"], e["p"], d.lam_f, d.lam_g],
-                       [d.grad_f, d.jac_g, d.hess_lag, d.grad_lag_p, d.grad_lag, d.hess_full])
+                       [d.grad_f, d.jac_g, d.hess_lag, d.grad_lag_p, d.grad_lag, d.hess_full,
+                        d.g_with_jac])
     wv, pv = _point(problem, rng)
     lf, lg = 0.7, rng.normal(size=problem.ng)
     for a, b in zip(ad(wv, pv, lf, lg), mine(wv, pv, lf, lg), strict=True):

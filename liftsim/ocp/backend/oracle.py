@@ -66,6 +66,8 @@ class NlpDerivatives:
             that product)
         hess_full: the whole symmetric Hessian, when the graph has it (None:
             mirrored from ``hess_lag``); fatrop reads the whole matrix
+        g_with_jac: g, computed by the calls that compute ``jac_g`` (None: g),
+            for the solvers' calls that want both
     """
 
     lam_f: ca.MX
@@ -76,6 +78,7 @@ class NlpDerivatives:
     grad_lag_p: ca.MX | None = None
     grad_lag: ca.MX | None = None
     hess_full: ca.MX | None = None
+    g_with_jac: ca.MX | None = None
 
 
 def place_blocks(blocks: ca.MX, block: ca.Sparsity, offsets: Sequence[tuple[int, int]],
@@ -168,7 +171,8 @@ def nlp_oracle(nlp: dict, derivatives: NlpDerivatives, solver: str = "ipopt", *,
     common = [
         ca.Function("nlp_f", [x, p], [f], io[0], ["f"]),
         ca.Function("nlp_g", [x, p], [g], io[0], ["g"]),
-        ca.Function("nlp_jac_g", [x, p], [g, jac_g], io[0], ["g", "jac_g_x"]),
+        ca.Function("nlp_jac_g", [x, p], [g if d.g_with_jac is None else d.g_with_jac, jac_g],
+                    io[0], ["g", "jac_g_x"]),
         ca.Function("nlp_grad", lam, [f, g, grad_lag, grad_lag_p], io[1],
                     ["f", "g", "grad_gamma_x", "grad_gamma_p"]),
     ]

@@ -91,8 +91,9 @@ def nlp_graph(kernel: dict, lay: Layout, n_params: int) -> tuple[dict, NlpDeriva
     f = ca.sum2(obj) + obj_last
     g = ca.vertcat(ca.vec(ca.vertcat(x_next - nxt, rows)), rows_last)
     # Exact derivatives from the mapped stage kernels, placed block by block.
-    gf, jn, jr = k["jac"].map(n)(body, pm, weights)
-    gf_last, jr_last = kl["jac"](last, p, 1.0)
+    gf, jn, jr, _, nxt_j, rows_j = k["jac"].map(n)(body, pm, weights)
+    gf_last, jr_last, _, rows_last_j = kl["jac"](last, p, 1.0)
+    g_with_jac = ca.vertcat(ca.vec(ca.vertcat(x_next - nxt_j, rows_j)), rows_last_j)
     at_z = [(lay.z0(i), 0) for i in range(n)]
     grad_f = (place_blocks(gf, k["jac"].sparsity_out(0), at_z, (lay.nw, 1))
               + place_blocks(gf_last, kl["jac"].sparsity_out(0), [(lay.z0(n), 0)],
@@ -128,4 +129,4 @@ def nlp_graph(kernel: dict, lay: Layout, n_params: int) -> tuple[dict, NlpDeriva
                 + ca.mtimes(identity.T, lam_g))
     return ({"x": w, "p": p, "f": f, "g": g},
             NlpDerivatives(lam_f, lam_g, grad_f, jac_g, ca.triu(hess), grad_p,
-                           grad_lag=grad_lag, hess_full=hess))
+                           grad_lag=grad_lag, hess_full=hess, g_with_jac=g_with_jac))

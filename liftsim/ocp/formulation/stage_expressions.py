@@ -219,7 +219,10 @@ class StageExpressions:
             lag = lag + ca.dot(lam_next, d["next"])
             jac_outs.insert(1, jacobian(d["next"]))
             lam_in.insert(1, lam_next)
-        jac = ca.Function(name + "_jac", [z, p, weight], jac_outs, {"cse": True})
+        # The values too: they are computed on the way, and fatrop asks for g
+        # with every Jacobian (the strengths' exp, log and tanh dominate both).
+        jac = ca.Function(name + "_jac", [z, p, weight], jac_outs + [in_z(e) for e in outs],
+                          {"cse": True})
         hess_y, grad_y = ca.hessian(lag, y)
         hess = ca.Function(name + "_hess", [z, p, weight, *lam_in],
                            [in_z(ca.mtimes([to_z.T, hess_y, to_z])),
