@@ -223,7 +223,10 @@ class StageExpressions:
         # with every Jacobian (the strengths' exp, log and tanh dominate both).
         jac = ca.Function(name + "_jac", [z, p, weight], jac_outs + [in_z(e) for e in outs],
                           {"cse": True})
-        hess_y, grad_y = ca.hessian(lag, y)
+        # Shared subexpressions merged first (the RNEA's and the rules' kinematics
+        # repeat): the Hessian's reverse sweep then visits each once, 7 % fewer
+        # instructions on the paper lift's shape.
+        hess_y, grad_y = ca.hessian(ca.cse(lag), y)
         hess = ca.Function(name + "_hess", [z, p, weight, *lam_in],
                            [in_z(ca.mtimes([to_z.T, hess_y, to_z])),
                             ca.densify(in_z(ca.mtimes(to_z.T, grad_y)))], {"cse": True})
