@@ -659,6 +659,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="Options.jerk_weight (default: liftsim's)")
     parser.add_argument("--jerk-change-weight", type=float, default=None,
                         help="Options.jerk_change_weight (default: liftsim's)")
+    parser.add_argument("--box-path-weight", type=float, default=None,
+                        help="Options.box_path_weight (default: liftsim's)")
     parser.add_argument("--criterion", default=None,
                         help="Options.criterion (default: liftsim's, the paper's effort)")
     parser.add_argument("--strength", choices=("paper", "population"), default="paper",
@@ -715,6 +717,7 @@ def main(argv: list[str] | None = None) -> int:
               f"box rose above the top (median {float(np.median(clearances)):.3f})")
     weights = {k: v for k, v in (("jerk_weight", args.jerk_weight),
                                  ("jerk_change_weight", args.jerk_change_weight),
+                                 ("box_path_weight", args.box_path_weight),
                                  ("criterion", args.criterion)) if v is not None}
     options = Options(intervals=args.intervals,
                       constraints=Constraints().without(*args.without), **weights)

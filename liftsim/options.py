@@ -24,6 +24,8 @@ CRITERIA = ("effort", "torque", "jerk", "power", "minimax")
 #: The largest smoothing weights accepted (``jerk_weight``, ``jerk_change_weight``).
 MAX_JERK_WEIGHT = 1000.0
 MAX_JERK_CHANGE_WEIGHT = 100.0
+#: The largest box-path weight accepted (``box_path_weight``).
+MAX_BOX_PATH_WEIGHT = 1000.0
 
 
 @dataclass(frozen=True)
@@ -161,6 +163,20 @@ class Options:
             plausibility check against 136 of 143 at 0, for 0.4 % more effort
             (median); the measured lifts' mean RMSE 7.90 against 7.86 deg
             (docs/smoothing.md)
+        box_path_weight: weight of the integral of the box's squared
+            acceleration, in units of g [-]. People carry a load along a
+            smooth path in space (the minimum hand-jerk model of reaching,
+            Flash & Hogan 1985), where the effort alone keeps the box close to
+            the body until late and then swings it out onto the table. Scaled
+            with the lift time as ``jerk_weight`` is, (T / 2.6 s)^4, but not
+            with the effort. 0 (the default, the paper's criterion) builds no
+            term. 25 is the weight validated on
+            the measured lifts: on the 33 squat lifts of S1 and S3-S7 the
+            forearm's RMSE falls from 11.0 to 8.6 deg (r 0.69 to 0.86) and the
+            mean from 7.90 to 7.61 deg. It is not the default: on the
+            population benchmark the solver time's p95 rose from 0.74 to 1.46
+            s and 3 of 145 lifts failed the smoothness check
+            (docs/validation.md, session 22)
         criterion: what the lift minimises: ``"effort"`` (the paper's integral
             of sum (M/S)^2), ``"torque"`` (integral of sum M^2 / (m g h)^2),
             ``"jerk"`` (integral of sum jerk^2 / (1000 rad/s^3)^2), ``"power"``
@@ -237,6 +253,7 @@ class Options:
     tolerance: float = 1e-8
     jerk_weight: float = 100.0
     jerk_change_weight: float = 30.0
+    box_path_weight: float = 0.0
     criterion: str = "effort"
     continuation: bool = True
     coarse_intervals: int = 15
@@ -266,6 +283,7 @@ class Options:
         check_range("options.jerk_weight", self.jerk_weight, 0.0, MAX_JERK_WEIGHT)
         check_range("options.jerk_change_weight", self.jerk_change_weight, 0.0,
                     MAX_JERK_CHANGE_WEIGHT)
+        check_range("options.box_path_weight", self.box_path_weight, 0.0, MAX_BOX_PATH_WEIGHT)
         if self.time_limit is not None:
             check_range("options.time_limit", self.time_limit, 0.0, 1e6, "s", low_open=True)
         check_choice("options.criterion", self.criterion, CRITERIA)

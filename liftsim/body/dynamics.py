@@ -223,6 +223,25 @@ class Dynamics:
         return self._function("points", [q, v, a], [ca.horzcat(*c) for c in cols],
                               ["q", "v", "a"], ["p", "pd", "pdd"])
 
+    @functools.cached_property
+    def grip_acceleration(self) -> ca.Function:
+        """``acc = grip_acceleration(q, v, a)``: the grip's classical acceleration [m/s^2].
+
+        In the world frame (3 x 1): the acceleration of the payload. It comes
+        from the RNEA's own forward pass (gravity as the base's acceleration,
+        taken off at the end), so that a stage using both evaluates that pass
+        once after common subexpressions are merged.
+        """
+        q, v, a, _, _ = self._symbols()
+        gravity = ca.SX(ca.DM([0.0, 0.0, GRAVITY]))
+        fwd = self._forward(q, v, a, gravity)
+        j = self.grip_joint
+        rot = fwd["omi"][j][0]
+        acc = sp.point_classical_acceleration(fwd["vel"][j], fwd["acc"][j],
+                                              self._nums.frame[self.grip_frame])
+        return self._function("grip_acceleration", [q, v, a],
+                              [ca.mtimes(rot, acc) - gravity], ["q", "v", "a"], ["acc"])
+
     @functools.lru_cache(maxsize=8)  # noqa: B019 - one Dynamics per model, kept for its life
     def positions(self, names: tuple[str, ...]) -> ca.Function:
         """``p = positions(q)``: world positions (3 x len(names)) of some point frames [m]."""

@@ -283,6 +283,9 @@ def _criterion(sol: Solution) -> str:
     smoothing = (f", plus a smoothing term on the joints' jerk (weight {o.jerk_weight:g}) "
                  "that keeps the motion natural" if o.jerk_weight or o.jerk_change_weight
                  else "")
+    if o.box_path_weight:
+        smoothing += (f", and one on the box's acceleration (weight {o.box_path_weight:g}), "
+                      "which keeps the box on a smooth path as people move a load")
     chosen = ("effort" if o.criterion == "effort"
               else f"the {o.criterion} criterion (the effort is reported all the same)")
     return (f"<p class=small><b>Effort</b>, the criterion: liftsim predicts a lift by optimal "

@@ -37,7 +37,8 @@ FIELD_UNITS: dict[str, str] = {
     "task.niosh.frequency": "lifts/min", "task.niosh.duration": "",
     "task.niosh.coupling": "", "task.niosh.asymmetry_origin_deg": "deg",
     "task.niosh.asymmetry_destination_deg": "deg", "task.niosh.significant_control": "",
-    "options.intervals": "-", "options.jerk_weight": "-", "options.criterion": "",
+    "options.intervals": "-", "options.jerk_weight": "-", "options.box_path_weight": "-",
+    "options.criterion": "",
     "options.cg_margin": "m", "options.stability_margin": "m",
 }
 

@@ -22,7 +22,8 @@ def paper():
     """The paper's lift as the paper states it: its constraint set and its pure criterion."""
     scenario = load_scenario("scenarios/paper_lift.toml")
     return replace(scenario, options=replace(scenario.options, intervals=N,
-                                             constraints=Constraints.paper(), jerk_weight=0.0))
+                                             constraints=Constraints.paper(), jerk_weight=0.0,
+                                             box_path_weight=0.0))
 
 
 @pytest.fixture(scope="module")

@@ -147,6 +147,16 @@ def test_points_match_pinocchio(human, dyn):
         np.testing.assert_allclose(pdd, pdd_ref, rtol=0, atol=ATOL)
 
 
+def test_grip_acceleration_matches_pinocchio(human, dyn):
+    """The payload's acceleration (the box-path term's) is Pinocchio's classical one."""
+    rng = np.random.default_rng(11)
+    for _ in range(N_STATES):
+        q, v, a = random_state(human, rng)
+        _, _, pdd_ref = pin_points(human.model, ("grip",), q, v, a)
+        np.testing.assert_allclose(ev(dyn.grip_acceleration, q, v, a), pdd_ref,
+                                   rtol=0, atol=ATOL)
+
+
 def test_joint_placements_match_pinocchio(human, dyn):
     model = human.model
     data = model.createData()

@@ -133,7 +133,7 @@ def pure_solution():
 
     sc = load_scenario(PAPER_TOML)
     options = replace(sc.options, constraints=Constraints.paper(), jerk_weight=0.0,
-                      jerk_change_weight=0.0)
+                      jerk_change_weight=0.0, box_path_weight=0.0)
     return solve(sc.subject, sc.task, options)
 
 

@@ -18,7 +18,9 @@ DYN = dynamics_for(load_model(1.8, 96.8))
 
 
 def _problem(form: str) -> StageProblem:
-    return StageProblem(DYN, Structure(N, 1, Constraints(), True, True, layout_form=form))
+    # With the box-path term, so that the derivative tests cover it.
+    return StageProblem(DYN, Structure(N, 1, Constraints(), True, True, layout_form=form,
+                                       box_path=True))
 
 
 @pytest.fixture(scope="module", params=["modes", "disjunction"])
@@ -37,7 +39,8 @@ def _point(problem: StageProblem, rng: np.random.Generator) -> tuple[np.ndarray,
               "strength_extension": [500, 600, 600, 250, 140], "cg_margin": [0.005],
               "mgh": [1700.0], "stability_margin": [0.02], "cg_start_x": [0.05],
               "cg_end_z": [1.0], "height": [1.8], "head_axis": [0.75], "jerk_weight": [0.3],
-              "jerk_change_weight": [0.2], "body": DYN.numbers.values}
+              "jerk_change_weight": [0.2], "box_path_weight": [3.0],
+              "body": DYN.numbers.values}
     p = parameter_vector(values)
     return w, p
 
@@ -137,3 +140,74 @@ def test_the_jerk_change_term_pays_the_same_for_one_motion_on_any_grid():
         terms.append(float(f(w, values[1.0])) - float(f(w, values[0.0])))
     assert terms[0] > 0
     assert terms[1] == pytest.approx(terms[0], rel=0.1), terms
+
+
+def test_the_box_path_term_is_the_box_acceleration_integrated():
+    """The criterion's box-path term is the integral of |a_box / g|^2, on any grid.
+
+    On a minimum-jerk motion it equals the midpoint sum of the grip's classical
+    acceleration from numeric Pinocchio, times the applied weight, and the 25-
+    and 50-interval grids agree within 2 %.
+    """
+    import pinocchio as pin
+
+    from liftsim.body.model import GRAVITY, model_for
+    from liftsim.body.posture import end_postures
+    from liftsim.ocp.formulation.motion import minimum_jerk
+    from liftsim.ocp.formulation.parameters import parameter_vector, unpack_params
+    from liftsim.ocp.formulation.preflight import parameter_values
+    from liftsim.ocp.strategy.warm import structure_for
+    from liftsim.options import Options
+    from liftsim.scenario import load_scenario
+
+    sc = load_scenario("paper_lift")
+    human = model_for(sc.subject, sc.task)
+    dynamics = dynamics_for(human)
+    q0, q1 = end_postures(sc.subject, sc.task, dynamics, sc.options.contact_tolerance)
+    model, data = human.model, human.model.createData()
+    grip = model.getFrameId("grip")
+    integrals = []
+    for n in (25, 50):
+        values = {}
+        for weight in (0.0, 1.0):
+            options = Options(intervals=n, jerk_weight=0.0, jerk_change_weight=0.0,
+                              box_path_weight=weight)
+            values[weight] = parameter_vector(parameter_values(sc.subject, sc.task, options,
+                                                               dynamics, q0, q1))
+        problem = StageProblem(dynamics, structure_for(Options(intervals=n, box_path_weight=1.0),
+                                                       sc.task, sc.subject, "modes"))
+        _, q, qd, qdd, jerk = minimum_jerk(q0, q1, sc.task.duration, n)
+        w = problem.pack(q, qd, qdd, jerk, values[0.0])
+        e = problem._expressions
+        f = ca.Function("f", [e["x"], e["p"]], [e["f"]])
+        term = float(f(w, values[1.0])) - float(f(w, values[0.0]))
+        applied = float(unpack_params(values[1.0])["box_path_weight"][0])
+        h = sc.task.duration / n
+        total = 0.0
+        for k in range(n):
+            t = h / 2
+            qm = q[k] + qd[k] * t + qdd[k] * t**2 / 2 + jerk[k] * t**3 / 6
+            vm = qd[k] + qdd[k] * t + jerk[k] * t**2 / 2
+            am = qdd[k] + jerk[k] * t
+            pin.forwardKinematics(model, data, qm, vm, am)
+            acc = pin.getFrameClassicalAcceleration(model, data, grip, pin.LOCAL_WORLD_ALIGNED)
+            total += h * float(np.sum(acc.linear[[0, 2]] ** 2)) / GRAVITY**2
+        assert term == pytest.approx(applied * total, rel=1e-9)
+        integrals.append(total)
+    assert integrals[0] > 0
+    assert integrals[1] == pytest.approx(integrals[0], rel=0.02), integrals
+
+
+def test_the_box_path_term_is_built_only_when_weighted():
+    """At the default weight 0 the stage kernels are those without the term."""
+    from liftsim.ocp.strategy.warm import structure_for
+    from liftsim.options import Options
+    from liftsim.scenario import load_scenario
+
+    sc = load_scenario("paper_lift")
+    shapes = [structure_for(Options(box_path_weight=w), sc.task, sc.subject, "modes")
+              for w in (0.0, 25.0)]
+    assert [shape.box_path for shape in shapes] == [False, True]
+    sizes = [StageProblem(DYN, Structure(N, 1, Constraints(), True, True, box_path=b))
+             ._sx_functions()["stage"]["hess"].n_instructions() for b in (False, True)]
+    assert sizes[0] < sizes[1]

@@ -23,6 +23,7 @@ PARAMS = (
     ("strength_flexion", 5), ("strength_extension", 5), ("cg_margin", 1), ("mgh", 1),
     ("stability_margin", 1), ("cg_start_x", 1), ("cg_end_z", 1), ("height", 1),
     ("head_axis", 1), ("jerk_weight", 1), ("jerk_change_weight", 1),
+    ("box_path_weight", 1),
 )
 
 

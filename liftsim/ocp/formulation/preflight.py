@@ -203,5 +203,9 @@ def parameter_values(subject: Subject, task: Task, options: Options, dynamics: D
         "height": subject.height, "head_axis": head_axis,
         "jerk_weight": options.jerk_weight * smoothing,
         "jerk_change_weight": options.jerk_change_weight * smoothing,
+        # By the lift time only: scaled by the held effort too (up to 11 on the
+        # population benchmark), the term took over heavy lifts' criteria and
+        # their starts ran out of their budgets; people hold a heavy load close.
+        "box_path_weight": options.box_path_weight * smoothing_scale(task.duration),
         "body": dynamics.numbers.values,
     }

@@ -77,6 +77,8 @@ class Structure:
         strength_model: the strength model
         criterion: what the lift minimises
         layout_form: ``"modes"`` or ``"disjunction"`` for the paper's if-then rules
+        box_path: whether the criterion has the box-path term
+            (``Options.box_path_weight`` > 0); its kernels are built only then
     """
 
     intervals: int
@@ -87,6 +89,7 @@ class Structure:
     strength_model: StrengthModel = StrengthModel()
     criterion: str = "effort"
     layout_form: str = "disjunction"
+    box_path: bool = False
 
     @property
     def stage_shape(self) -> Structure:

@@ -133,7 +133,8 @@ class StageExpressions:
         weight = s.probes.pop("_weight")
         inner = (ca.vertcat(*[sym for sym, _ in lifted]) if lifted else ca.SX(0, 1),
                  ca.vertcat(*[value for _, value in lifted]) if lifted else ca.SX(0, 1))
-        return {"p": p, "x": x, "u": u, "weight": weight, "objective": objective, "next": nxt,
+        return {"p": p, "x": x, "u": u, "weight": weight, "objective": objective,
+                "next": nxt,
                 "rows": rows, "groups": groups, "states": states, "controls": controls,
                 "probes": s.probes, "inner": inner}
 
@@ -166,12 +167,21 @@ class StageExpressions:
         if crit == "minimax":
             mid_term = MINIMAX_EFFORT_WEIGHT * mid_term
         jerk_term = h * ca.sumsqr(s.jerk) / JERK_SCALE**2
+        box_term = ca.SX(0)
+        if self.structure.box_path:
+            # The box's path (Options.box_path_weight), by the midpoint rule: at
+            # the node as well (Simpson) it cost twice the Hessian for the same
+            # answer.
+            mid = s.mid
+            box_acc = self.dynamics.grip_acceleration(mid["q"], mid["qd"], mid["qdd"],
+                                                      par["body"])[[0, 2]]
+            box_term = par["box_path_weight"] * h * ca.sumsqr(box_acc) / GRAVITY**2
         change = (SNAP_STEP**2 / h * ca.sumsqr(s.jerk - s.probes.pop("_jerk_previous"))
                   / JERK_SCALE**2)
         if crit == "jerk":
             return jerk_term
         return (node_term + mid_term + par["jerk_weight"] * jerk_term
-                + par["jerk_change_weight"] * change)
+                + par["jerk_change_weight"] * change + box_term)
 
 
 

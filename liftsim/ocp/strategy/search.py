@@ -312,6 +312,7 @@ def _solution(run: StageRunner, result: SolvedStage, dynamics: Dynamics, origin:
     solution.extra["criterion"] = {
         "name": options.criterion, "jerk_weight": options.jerk_weight,
         "jerk_change_weight": options.jerk_change_weight,
+        "box_path_weight": options.box_path_weight,
         # the weight in the criterion: scaled with the lift time and its held effort
         "jerk_weight_applied": float(unpack_params(params)["jerk_weight"][0]),
         "objective": result.stats.objective,

@@ -59,7 +59,7 @@ def structure_for(options: Options, task: Task, subject: Subject, form: str,
                      constraints or options.constraints, task.table is not None,
                      bool(task.table and task.table.open_below),
                      strength_model=subject.strength_model, criterion=options.criterion,
-                     layout_form=form)
+                     layout_form=form, box_path=options.box_path_weight > 0)
 
 
 def warm_iteration_budget(intervals: int) -> int:
