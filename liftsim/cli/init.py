@@ -54,6 +54,7 @@ thickness = 0.04               # top slab thickness [m]
 [options]                      # how the lift is computed
 intervals = 50                 # time steps; 25 is ~3x faster and coarser
 # criterion = "effort"         # effort (the paper's), torque, jerk, power, minimax
+# box_path_weight = 25.0       # cost on the box's acceleration: truer arms, slower solves
 # [options.constraints]        # switch rules off, e.g. box_table = false
 '''
 
