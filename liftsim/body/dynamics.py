@@ -217,9 +217,7 @@ class Dynamics:
                 cols[2].append(ca.SX.zeros(3))
                 continue
             cols[1].append(ca.mtimes(rot, sp.point_velocity(fwd["vel"][j], r)))
-            cols[2].append(
-                ca.mtimes(rot, sp.point_classical_acceleration(fwd["vel"][j], fwd["acc"][j], r))
-            )
+            cols[2].append(_point_acceleration(fwd, j, r))
         return self._function("points", [q, v, a], [ca.horzcat(*c) for c in cols],
                               ["q", "v", "a"], ["p", "pd", "pdd"])
 
@@ -235,12 +233,9 @@ class Dynamics:
         q, v, a, _, _ = self._symbols()
         gravity = ca.SX(ca.DM([0.0, 0.0, GRAVITY]))
         fwd = self._forward(q, v, a, gravity)
-        j = self.grip_joint
-        rot = fwd["omi"][j][0]
-        acc = sp.point_classical_acceleration(fwd["vel"][j], fwd["acc"][j],
-                                              self._nums.frame[self.grip_frame])
-        return self._function("grip_acceleration", [q, v, a],
-                              [ca.mtimes(rot, acc) - gravity], ["q", "v", "a"], ["acc"])
+        acc = _point_acceleration(fwd, self.grip_joint, self._nums.frame[self.grip_frame])
+        return self._function("grip_acceleration", [q, v, a], [acc - gravity],
+                              ["q", "v", "a"], ["acc"])
 
     @functools.lru_cache(maxsize=8)  # noqa: B019 - one Dynamics per model, kept for its life
     def positions(self, names: tuple[str, ...]) -> ca.Function:
@@ -303,6 +298,13 @@ class Dynamics:
         outs = [ca.SX(self._nums.mass[0]), ca.SX(self._nums.lever[0][0]), ca.SX(xs[0]),
                 ca.SX(xs[1])]
         return self._function("feet", [], outs, [], ["mass", "com_x", "heel_x", "toe_x"])
+
+
+def _point_acceleration(fwd: dict, joint: int, offset: ca.SX) -> ca.SX:
+    """World-frame classical acceleration of a point ``offset`` in ``joint``'s frame."""
+    rot = fwd["omi"][joint][0]
+    return ca.mtimes(rot, sp.point_classical_acceleration(fwd["vel"][joint], fwd["acc"][joint],
+                                                          offset))
 
 
 @functools.lru_cache(maxsize=64)

@@ -133,8 +133,7 @@ class StageExpressions:
         weight = s.probes.pop("_weight")
         inner = (ca.vertcat(*[sym for sym, _ in lifted]) if lifted else ca.SX(0, 1),
                  ca.vertcat(*[value for _, value in lifted]) if lifted else ca.SX(0, 1))
-        return {"p": p, "x": x, "u": u, "weight": weight, "objective": objective,
-                "next": nxt,
+        return {"p": p, "x": x, "u": u, "weight": weight, "objective": objective, "next": nxt,
                 "rows": rows, "groups": groups, "states": states, "controls": controls,
                 "probes": s.probes, "inner": inner}
 
