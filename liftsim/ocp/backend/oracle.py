@@ -81,6 +81,24 @@ class NlpDerivatives:
     g_with_jac: ca.MX | None = None
 
 
+@dataclass(frozen=True)
+class Placement:
+    """The blocks of a mapped output and where each goes in a larger matrix.
+
+    Args:
+        blocks: the n blocks side by side (pattern ``block`` each), e.g.
+            ``jac.map(n)(...)[0]``; a DM for constant blocks
+        block: the pattern of one block (the kernel's ``sparsity_out``)
+        offsets: (row, column) of each block's top left corner in the result
+        sign: +1 or -1, the blocks' sign in the sum
+    """
+
+    blocks: ca.MX | ca.DM
+    block: ca.Sparsity
+    offsets: Sequence[tuple[int, int]]
+    sign: float = 1.0
+
+
 def place_blocks(blocks: ca.MX, block: ca.Sparsity, offsets: Sequence[tuple[int, int]],
                  shape: tuple[int, int]) -> ca.MX:
     """A sparse matrix holding the blocks of a mapped output at given offsets.
@@ -97,28 +115,50 @@ def place_blocks(blocks: ca.MX, block: ca.Sparsity, offsets: Sequence[tuple[int,
         another, as the stages of a stage-ordered NLP do, the nonzeros are
         already in order and the result is a mere reinterpretation.
     """
-    n = len(offsets)
-    expected = ca.repmat(ca.DM(block, 1), 1, n).sparsity()
-    if blocks.sparsity() != expected:
-        raise InputError("blocks", f"{blocks.size1()}x{blocks.size2()}, nnz {blocks.nnz()}",
-                         f"{n} blocks of the given {block.size1()}x{block.size2()} pattern "
-                         "side by side")
-    ri, ci = (np.asarray(v, dtype=np.int64) for v in block.get_triplet())
-    off = np.asarray(offsets, dtype=np.int64).reshape(n, 2)
-    rows = (off[:, :1] + ri[None, :]).ravel()
-    cols = (off[:, 1:] + ci[None, :]).ravel()
-    if rows.size and (rows.min() < 0 or cols.min() < 0 or rows.max() >= shape[0]
-                      or cols.max() >= shape[1]):
+    return place_sum([Placement(blocks, block, offsets)], shape)
+
+
+def place_sum(placements: Sequence[Placement], shape: tuple[int, int]) -> ca.MX:
+    """The sum of several placements that share no entry, in one gather.
+
+    Adding placed matrices of different patterns costs CasADi a projection of
+    each onto the union per addition: the NLP's constraint Jacobian (the gap
+    rows' identity, the dynamics' and the rules' blocks) took three, about
+    0.6 ms a call on the paper lift's shape against 0.2 ms for its kernels.
+    Here all nonzeros are concatenated and put in column order at once.
+
+    Args:
+        placements: the terms; their entries must not overlap
+        shape: (rows, columns) of the result
+    """
+    rows, cols, values = [], [], []
+    for pl in placements:
+        n = len(pl.offsets)
+        expected = ca.repmat(ca.DM(pl.block, 1), 1, n).sparsity()
+        if pl.blocks.sparsity() != expected:
+            raise InputError("blocks", f"{pl.blocks.size1()}x{pl.blocks.size2()}, "
+                             f"nnz {pl.blocks.nnz()}",
+                             f"{n} blocks of the given {pl.block.size1()}x{pl.block.size2()} "
+                             "pattern side by side")
+        ri, ci = (np.asarray(v, dtype=np.int64) for v in pl.block.get_triplet())
+        off = np.asarray(pl.offsets, dtype=np.int64).reshape(n, 2)
+        rows.append((off[:, :1] + ri[None, :]).ravel())
+        cols.append((off[:, 1:] + ci[None, :]).ravel())
+        nz = ca.sparsity_cast(pl.blocks, ca.Sparsity.dense(pl.blocks.nnz(), 1))
+        values.append(nz if pl.sign > 0 else -nz)
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    if r.size and (r.min() < 0 or c.min() < 0 or r.max() >= shape[0] or c.max() >= shape[1]):
         raise InputError("offsets", "a block outside the matrix",
                          f"blocks within {shape[0]} x {shape[1]}")
-    order = np.lexsort((rows, cols))  # the result's nonzeros: column by column
-    same = (np.diff(rows[order]) == 0) & (np.diff(cols[order]) == 0)
-    if same.any():
+    order = np.lexsort((r, c))  # the result's nonzeros: column by column
+    if ((np.diff(r[order]) == 0) & (np.diff(c[order]) == 0)).any():
         raise InputError("offsets", "overlapping blocks",
                          "blocks that share no entry (add two placements instead)")
-    target = ca.Sparsity.triplet(shape[0], shape[1], rows[order].tolist(), cols[order].tolist())
-    values = blocks if np.array_equal(order, np.arange(order.size)) else blocks.nz[order.tolist()]
-    return ca.sparsity_cast(values, target)
+    target = ca.Sparsity.triplet(shape[0], shape[1], r[order].tolist(), c[order].tolist())
+    stacked = ca.vertcat(*[ca.MX(v) if isinstance(v, ca.DM) else v for v in values])
+    if not np.array_equal(order, np.arange(order.size)):
+        stacked = stacked[order.tolist()]
+    return ca.sparsity_cast(stacked, target)
 
 
 def nlp_oracle(nlp: dict, derivatives: NlpDerivatives, solver: str = "ipopt", *,

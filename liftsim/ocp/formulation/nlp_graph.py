@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from liftsim.ocp.backend.oracle import NlpDerivatives, place_blocks
+from liftsim.ocp.backend.oracle import NlpDerivatives, Placement, place_sum
 
 
 @dataclass(frozen=True)
@@ -95,20 +95,20 @@ def nlp_graph(kernel: dict, lay: Layout, n_params: int) -> tuple[dict, NlpDeriva
     gf_last, jr_last, _, rows_last_j = kl["jac"](last, p, 1.0)
     g_with_jac = ca.vertcat(ca.vec(ca.vertcat(x_next - nxt_j, rows_j)), rows_last_j)
     at_z = [(lay.z0(i), 0) for i in range(n)]
-    grad_f = (place_blocks(gf, k["jac"].sparsity_out(0), at_z, (lay.nw, 1))
-              + place_blocks(gf_last, kl["jac"].sparsity_out(0), [(lay.z0(n), 0)],
-                             (lay.nw, 1)))
-    ident = [(lay.g0(i) + r, lay.z0(i + 1) + r) for i in range(n) for r in range(lay.nx)]
-    identity = ca.DM(ca.Sparsity.triplet(lay.ng, lay.nw, [a for a, _ in ident],
-                                         [b for _, b in ident]), 1.0)
-    jac_g = (identity
-             - place_blocks(jn, k["jac"].sparsity_out(1),
-                            [(lay.g0(i), lay.z0(i)) for i in range(n)], (lay.ng, lay.nw))
-             + place_blocks(jr, k["jac"].sparsity_out(2),
-                            [(lay.g0(i) + lay.nx, lay.z0(i)) for i in range(n)],
-                            (lay.ng, lay.nw))
-             + place_blocks(jr_last, kl["jac"].sparsity_out(1),
-                            [(lay.g0(n), lay.z0(n))], (lay.ng, lay.nw)))
+    grad_f = place_sum([Placement(gf, k["jac"].sparsity_out(0), at_z),
+                        Placement(gf_last, kl["jac"].sparsity_out(0), [(lay.z0(n), 0)])],
+                       (lay.nw, 1))
+    # The gap rows g_k = x_{k+1} - next(z_k): an identity block at x_{k+1}.
+    eye = ca.DM.eye(lay.nx)
+    jac_g = place_sum([
+        Placement(ca.repmat(eye, 1, n), eye.sparsity(),
+                  [(lay.g0(i), lay.z0(i + 1)) for i in range(n)]),
+        Placement(jn, k["jac"].sparsity_out(1), [(lay.g0(i), lay.z0(i)) for i in range(n)],
+                  sign=-1.0),
+        Placement(jr, k["jac"].sparsity_out(2),
+                  [(lay.g0(i) + lay.nx, lay.z0(i)) for i in range(n)]),
+        Placement(jr_last, kl["jac"].sparsity_out(1), [(lay.g0(n), lay.z0(n))]),
+    ], (lay.ng, lay.nw))
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", lay.ng)
     lam_body = ca.reshape(lam_g[: n * (lay.nx + lay.nc)], lay.nx + lay.nc, n)
     # g = x_next - next: the gap multipliers enter the stage's Lagrangian negated.
@@ -117,16 +117,17 @@ def nlp_graph(kernel: dict, lay: Layout, n_params: int) -> tuple[dict, NlpDeriva
     lam_last = [last, p, 1.0, lam_f, lam_g[n * (lay.nx + lay.nc):]]
     (hz, gz), (hz_last, gz_last) = k["hess"].map(n)(*lam_stage), kl["hess"](*lam_last)
     grad_p = ca.sum2(k["grad_p"].map(n)(*lam_stage)) + kl["grad_p"](*lam_last)
-    hess = (place_blocks(hz, k["hess"].sparsity_out(0), [(lay.z0(i), lay.z0(i))
-                                                         for i in range(n)], (lay.nw, lay.nw))
-            + place_blocks(hz_last, kl["hess"].sparsity_out(0), [(lay.z0(n), lay.z0(n))],
-                           (lay.nw, lay.nw)))
+    hess = place_sum([
+        Placement(hz, k["hess"].sparsity_out(0), [(lay.z0(i), lay.z0(i)) for i in range(n)]),
+        Placement(hz_last, kl["hess"].sparsity_out(0), [(lay.z0(n), lay.z0(n))]),
+    ], (lay.nw, lay.nw))
     # The stages' Lagrangian gradients come with their Hessians (one reverse sweep),
     # so fatrop's Hessian call needs no Jacobian; the gap rows add lam at x_{k+1}.
-    grad_lag = (place_blocks(gz, k["hess"].sparsity_out(1), at_z, (lay.nw, 1))
-                + place_blocks(gz_last, kl["hess"].sparsity_out(1), [(lay.z0(n), 0)],
-                               (lay.nw, 1))
-                + ca.mtimes(identity.T, lam_g))
+    grad_lag = (place_sum([Placement(gz, k["hess"].sparsity_out(1), at_z),
+                           Placement(gz_last, kl["hess"].sparsity_out(1), [(lay.z0(n), 0)])],
+                          (lay.nw, 1))
+                + place_sum([Placement(lam_body[:lay.nx, :], ca.Sparsity.dense(lay.nx, 1),
+                                       [(lay.z0(i + 1), 0) for i in range(n)])], (lay.nw, 1)))
     return ({"x": w, "p": p, "f": f, "g": g},
             NlpDerivatives(lam_f, lam_g, grad_f, jac_g, ca.triu(hess), grad_p,
                            grad_lag=grad_lag, hess_full=hess, g_with_jac=g_with_jac))
