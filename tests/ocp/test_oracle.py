@@ -8,7 +8,13 @@ import pytest
 
 from liftsim.errors import InputError
 from liftsim.ocp.backend import kernels
-from liftsim.ocp.backend.oracle import NlpDerivatives, nlp_oracle, place_blocks
+from liftsim.ocp.backend.oracle import (
+    NlpDerivatives,
+    Placement,
+    nlp_oracle,
+    place_blocks,
+    place_sum,
+)
 
 needs_compiler = pytest.mark.skipif(kernels.find_compiler() is None, reason="no C compiler")
 
@@ -178,6 +184,33 @@ def test_placed_blocks_equal_a_dense_assembly(offsets):
     ours = ca.Function("p", [blocks], [placed])(args).full()
     dense = ca.densify(kernel.map(len(offsets))(args)).full()
     np.testing.assert_allclose(ours, _dense(dense, 3, 3, offsets, (9, 9)), rtol=0, atol=0)
+
+
+def test_a_sum_of_placements_equals_the_dense_sum():
+    """Mapped blocks, negated blocks and a constant identity, as the NLP's Jacobian has."""
+    rng = np.random.default_rng(3)
+    pattern = ca.Sparsity.triplet(2, 3, [0, 1, 1], [0, 1, 2])
+    x = ca.SX.sym("x", 2)
+    kernel = ca.Function("blk", [x], [ca.SX(pattern, ca.vertcat(x, x[0] * x[1]))])
+    args = rng.normal(size=(2, 3))
+    blocks = ca.MX.sym("b", 2, 3)
+    mapped = kernel.map(3)(blocks)
+    eye = ca.DM.eye(2)
+    first, second, ident = [(0, 0), (4, 3)], [(2, 6)], [(0, 3), (2, 0)]
+    placed = place_sum([
+        Placement(mapped[:, :6], pattern, first),
+        Placement(mapped[:, 6:], pattern, second, sign=-1.0),
+        Placement(ca.repmat(eye, 1, 2), eye.sparsity(), ident),
+    ], (6, 9))
+    ours = ca.Function("p", [blocks], [placed])(args).full()
+    dense = ca.densify(kernel.map(3)(args)).full()
+    expected = (_dense(dense[:, :6], 2, 3, first, (6, 9))
+                - _dense(dense[:, 6:], 2, 3, second, (6, 9))
+                + _dense(np.tile(np.eye(2), 2), 2, 2, ident, (6, 9)))
+    np.testing.assert_allclose(ours, expected, rtol=0, atol=0)
+    with pytest.raises(InputError, match="overlapping"):
+        place_sum([Placement(mapped[:, :3], pattern, [(0, 0)]),
+                   Placement(ca.DM.eye(2), eye.sparsity(), [(0, 0)])], (6, 9))
 
 
 def test_overlapping_or_misshaped_blocks_are_refused():
