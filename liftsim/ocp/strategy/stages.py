@@ -20,6 +20,7 @@ import numpy as np
 from liftsim.body.dynamics import Dynamics
 from liftsim.ocp.formulation.problem import StageProblem, bound_pattern, problem_for
 from liftsim.ocp.formulation.rules import Structure
+from liftsim.ocp.strategy import far_rows
 from liftsim.ocp.strategy.iterations import FatropReport, IpoptReport, Progress
 from liftsim.ocp.strategy.settings import (
     FATROP_MAX_ITERATIONS,
@@ -120,6 +121,9 @@ class StageCall:
             problem's cache)
         callback: IPOPT's iteration callback, kept alive here while the solver
             runs (CasADi holds no reference to it)
+        left_out: rows free in ``args`` though bounded in ``bounds``
+            (:mod:`~liftsim.ocp.strategy.far_rows`), checked at the end
+        acceptable: fatrop may stop at its acceptable tolerance
     """
 
     name: str
@@ -136,6 +140,8 @@ class StageCall:
     build: float
     solver: ca.Function | None = None
     callback: Any = None
+    left_out: np.ndarray | None = None
+    acceptable: bool = False
 
     def nlpsol(self) -> ca.Function:
         """The stage's solver, built once (a forked process builds its own copy)."""
@@ -333,9 +339,10 @@ class StageRunner:
 
     def _solve(self, name: str, problem: StageProblem, solver_name: str, w0: np.ndarray,
                warm: tuple | bool, schedule: dict | None, bnds: tuple,
-               max_iterations: int | None = None, acceptable: bool = False) -> SolvedStage:
+               max_iterations: int | None = None, acceptable: bool = False,
+               leave_out: bool = True) -> SolvedStage:
         call = self.prepare(name, problem, solver_name, w0, warm, schedule, bnds,
-                            max_iterations, acceptable)
+                            max_iterations, acceptable, leave_out=leave_out)
         solver = call.nlpsol()
         start = _time.perf_counter()
         if solver_name == "fatrop":
@@ -349,7 +356,7 @@ class StageRunner:
     def prepare(self, name: str, problem: StageProblem, solver_name: str, w0: np.ndarray,
                 warm: tuple | bool, schedule: dict | None, bnds: tuple,
                 max_iterations: int | None = None, acceptable: bool = False,
-                build: bool = True) -> StageCall:
+                build: bool = True, leave_out: bool = True) -> StageCall:
         """A stage's solver and arguments, built (or taken from the cache) and not yet run.
 
         Args:
@@ -364,8 +371,15 @@ class StageRunner:
             acceptable: fatrop may stop at its acceptable tolerance
             build: build the solver now (False: whoever runs the stage builds it
                 with :meth:`StageCall.nlpsol`, as a forked process does)
+            leave_out: a warm stage leaves out the body-outline rows far from
+                binding at its start (:mod:`~liftsim.ocp.strategy.far_rows`)
         """
         lbx, ubx, lbg, ubg = bnds
+        x0 = np.clip(w0, lbx, ubx)
+        rows = None
+        if leave_out and warm is not False:
+            rows = far_rows.far_rows(problem, x0, self.params, lbg, ubg)
+            lbg, ubg = far_rows.left_out(lbg, ubg, rows)
         options = self.options
         if solver_name == "fatrop":
             max_iterations = self._within_deadline(problem, max_iterations)
@@ -381,12 +395,12 @@ class StageRunner:
                               callback=callback, time_limit=left, multipliers=multipliers,
                               acceptable=acceptable)
         pattern = bound_pattern(lbx, ubx, lbg, ubg) if solver_name == "fatrop" else b""
-        args = {"x0": np.clip(w0, lbx, ubx), "p": self.params, "lbx": lbx, "ubx": ubx,
-                "lbg": lbg, "ubg": ubg}
+        args = {"x0": x0, "p": self.params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         if multipliers:
             args["lam_g0"], args["lam_x0"] = warm
         call = StageCall(name, problem, solver_name, opts, pattern, args, schedule, bnds, w0,
-                         warm, options.max_iterations, 0.0, callback=callback)
+                         warm, options.max_iterations, 0.0, callback=callback, left_out=rows,
+                         acceptable=acceptable)
         if build:
             start = _time.perf_counter()
             if callback is None:
@@ -417,7 +431,11 @@ class StageRunner:
             self._measured(problem, elapsed, iterations(raw))
         status, message = status_of(raw, call.max_iterations)
         w = np.array(sol["x"]).ravel()
-        if (status == "success"
+        broken = (far_rows.broken(problem, w, self.params, lbg, ubg, call.left_out)
+                  if status == "success" and call.left_out is not None else np.zeros(0))
+        if broken.size:
+            message += f" (but {broken.size} rows left out are broken: solved again with them)"
+        elif (status == "success"
                 and largest_violation(problem, w, self.params, lbx, ubx, lbg, ubg) > 1e-5):
             status, message = "solver_error", message + " (but constraints violated)"
         stats = StageStats(name=call.name, return_status=message, status=status,
@@ -427,6 +445,10 @@ class StageRunner:
                            variables=problem.nw, constraints=problem.ng)
         self.stats.append(stats)
         self._report_end(stats)
+        if broken.size:
+            return self._solve(f"{call.name}-all-rows", problem, call.solver_name, w, True,
+                               call.schedule, call.bounds, call.max_iterations,
+                               call.acceptable, leave_out=False)
         return SolvedStage(problem, call.schedule, w, np.array(sol["lam_g"]).ravel(),
                            np.array(sol["lam_x"]).ravel(), lbx, ubx, lbg, ubg, stats,
                            solver=call.solver_name, start=(call.w0, call.warm),
