@@ -40,3 +40,21 @@ def random_state(human, rng: np.random.Generator):
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 PAPER_TOML = SCENARIOS / "paper_lift.toml"
 PAPER_NO_TABLE_TOML = SCENARIOS / "paper_lift_no_table.toml"
+
+
+def paper_runner():
+    """The paper lift's dynamics and a stage runner at its defaults."""
+    from liftsim.body.dynamics import dynamics_for
+    from liftsim.body.model import model_for
+    from liftsim.body.posture import end_postures
+    from liftsim.ocp.formulation.parameters import parameter_vector
+    from liftsim.ocp.formulation.preflight import parameter_values
+    from liftsim.ocp.strategy.stages import StageRunner
+    from liftsim.scenario import load_scenario
+
+    sc = load_scenario("paper_lift")
+    dynamics = dynamics_for(model_for(sc.subject, sc.task))
+    q0, q1 = end_postures(sc.subject, sc.task, dynamics, sc.options.contact_tolerance)
+    params = parameter_vector(parameter_values(sc.subject, sc.task, sc.options, dynamics, q0,
+                                               q1))
+    return dynamics, StageRunner(sc.subject, sc.task, sc.options, q0, q1, params, None)

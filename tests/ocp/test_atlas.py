@@ -5,6 +5,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from helpers import paper_runner
 
 from liftsim.errors import InputError
 from liftsim.ocp.formulation.motion import sample
@@ -258,31 +259,13 @@ def test_a_task_whose_diagnosis_finds_nothing_says_what_was_tried(monkeypatch):
     assert "kinetic.strength" in sol.message
 
 
-def _paper_runner():
-    """The paper lift's dynamics and a stage runner at its defaults."""
-    from liftsim.body.dynamics import dynamics_for
-    from liftsim.body.model import model_for
-    from liftsim.body.posture import end_postures
-    from liftsim.ocp.formulation.parameters import parameter_vector
-    from liftsim.ocp.formulation.preflight import parameter_values
-    from liftsim.ocp.strategy.stages import StageRunner
-    from liftsim.scenario import load_scenario
-
-    sc = load_scenario("paper_lift")
-    dynamics = dynamics_for(model_for(sc.subject, sc.task))
-    q0, q1 = end_postures(sc.subject, sc.task, dynamics, sc.options.contact_tolerance)
-    params = parameter_vector(parameter_values(sc.subject, sc.task, sc.options, dynamics, q0,
-                                               q1))
-    return dynamics, StageRunner(sc.subject, sc.task, sc.options, q0, q1, params, None)
-
-
 def test_starts_that_cut_the_table_rank_behind_a_farther_one_that_does_not(paper_solution):
     """The ranking of atlas starts: distance plus 100 x the start's violation (issue 19)."""
     from liftsim.ocp.formulation.motion import minimum_jerk
     from liftsim.ocp.strategy import starts
     from liftsim.ocp.strategy.warm import structure_for
 
-    dynamics, run = _paper_runner()
+    dynamics, run = paper_runner()
     s = paper_solution
     solved = atlas.AtlasLift("solved", {}, "open", s.time, s.q, s.qd, s.qdd, s.jerk)
     time, q, qd, qdd, jerk = minimum_jerk(run.q0, run.q1, run.task.duration, 50)
@@ -303,7 +286,7 @@ def test_the_atlas_starts_tried_are_the_best_ranked_of_the_nearest(paper_solutio
     from liftsim.ocp.strategy import starts
     from liftsim.ocp.strategy.warm import structure_for
 
-    dynamics, run = _paper_runner()
+    dynamics, run = paper_runner()
     nearest = starts.nearest_lifts(run.subject, run.task, dynamics, run.q0, run.q1,
                                    starts.SCREENED_STARTS)
     problem = run.problem(dynamics, structure_for(run.options, run.task, run.subject, "modes"))
@@ -350,7 +333,7 @@ def test_a_start_still_converging_gets_more_budgets_only_after_the_other_starts_
 
     from liftsim.ocp.strategy import search as search_module
 
-    dynamics, run = _paper_runner()
+    dynamics, run = paper_runner()
     violations = iter([0.3, 0.05, 0.2, 0.5])
     tried, continued = [], []
 
@@ -382,7 +365,7 @@ def test_best_of_keeps_the_lowest_optimum_of_that_many_starts_that_solve(monkeyp
 
     from liftsim.ocp.strategy import search as search_module
 
-    dynamics, run = _paper_runner()
+    dynamics, run = paper_runner()
     run.options = replace(run.options, atlas_best_of=best_of)
     # Four starts: solved at 1.5, failed, solved at 1.1, solved at 1.3.
     outcomes = iter([1.5, None, 1.1, 1.3])
