@@ -145,14 +145,15 @@ def _check_d164_short() -> None:
     _no_child_left(pids)
 
 
-def _check_d012_short() -> None:
-    """d012-short: its first start runs its whole budget, the second converges."""
+def _check_d066() -> None:
+    """d066: its first start runs its whole budget, the second converges (d012-short
+    did until session 23, whose first start now converges)."""
     from liftsim.ocp.strategy.solve import solve
     from liftsim.options import Options
     from liftsim.sweep.population import population
 
     pids, moved = _recording_children()
-    draw = next(d for d in population(19, 165) if d.id == "d012-short")
+    draw = next(d for d in population(19, 165) if d.id == "d066")
     subject, task = draw.subject(), draw.task()
     alone = solve(subject, task, Options(start_processes=0))
     forked_ = solve(subject, task, Options(start_processes=2))
@@ -192,7 +193,7 @@ def test_forked_starts_give_the_in_process_answer_and_skip_the_poorer_optimum():
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks on Linux only")
 def test_a_slow_first_start_moves_into_a_child_and_runs_on_unchanged():
-    _in_a_fresh_process("_check_d012_short")
+    _in_a_fresh_process("_check_d066")
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forks on Linux only")
