@@ -29,7 +29,9 @@ FAR_GROUPS: tuple[str, ...] = ("layout.box_trunk", "layout.box_thigh", "layout.b
 #: A row is left out when its slack at the stage's start exceeds this [m]. A
 #: warm stage from an atlas lift moves the box by centimetres: at 5 cm one of
 #: the 12 stages of 10 population lifts broke two thigh rows by 2 mm
-#: (d100-light), at 10 cm none did, with 90-100 % of the rows left out.
+#: (d100-light), at 10 cm none did, with 90-100 % of the rows left out. Over
+#: the population benchmark, 13 of 229 warm stages broke one at 10 cm and ran
+#: again (15-73 iterations); the median solver time fell from 0.203 to 0.152 s.
 FAR_MARGIN = 0.10
 #: A left-out row counts as violated at the end beyond this [m] (the
 #: stages' own feasibility check allows 1e-5).
