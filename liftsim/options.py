@@ -174,8 +174,8 @@ class Options:
             squat lifts of S1 and S3-S7 the forearm's RMSE falls from 11.0 to
             8.6 deg (r 0.69 to 0.86) and the mean from 7.90 to 7.61 deg. It is
             not the default: on the population benchmark the solver time's
-            p95 rose from 0.74 to 1.46 s and 3 of 145 lifts failed the
-            smoothness check (docs/validation.md, session 22)
+            p95 rose from 0.92 to 1.02 s, one lift fewer solved and 3 of 145
+            failed the smoothness check (docs/population.md, session 23)
         criterion: what the lift minimises: ``"effort"`` (the paper's integral
             of sum (M/S)^2), ``"torque"`` (integral of sum M^2 / (m g h)^2),
             ``"jerk"`` (integral of sum jerk^2 / (1000 rad/s^3)^2), ``"power"``
