@@ -38,11 +38,26 @@ FAR_MARGIN = 0.10
 FAR_TOLERANCE = 1e-6
 
 
+#: Other groups whose rows may be left out, with their own margins (in the
+#: rows' units).
+FAR_OTHER: dict[str, float] = {"kinetic.strength": 0.75}
+
+
+def _margins(problem: StageProblem, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    slices = problem.group_slices()
+    parts = [(slices[name], margin) for name in FAR_GROUPS if name in slices]
+    parts += [(slices[name], m) for name, m in FAR_OTHER.items() if name in slices]
+    if not parts:
+        return np.zeros(0, dtype=int), np.zeros(0)
+    rows = np.concatenate([r for r, _ in parts])
+    margins = np.concatenate([np.full(r.size, m) for r, m in parts])
+    order = np.argsort(rows)
+    return rows[order], margins[order]
+
+
 def candidate_rows(problem: StageProblem) -> np.ndarray:
     """Row indices of :data:`FAR_GROUPS` in ``problem`` (sorted; empty if none)."""
-    slices = problem.group_slices()
-    parts = [slices[name] for name in FAR_GROUPS if name in slices]
-    return np.sort(np.concatenate(parts)) if parts else np.zeros(0, dtype=int)
+    return _margins(problem, FAR_MARGIN)[0]
 
 
 def far_rows(problem: StageProblem, w0: np.ndarray, params: np.ndarray, lbg: np.ndarray,
@@ -62,15 +77,14 @@ def far_rows(problem: StageProblem, w0: np.ndarray, params: np.ndarray, lbg: np.
         Row indices (a subset of :func:`candidate_rows`; rows already free are
         not listed).
     """
-    margin = FAR_MARGIN if margin is None else margin
-    rows = candidate_rows(problem)
+    rows, margins = _margins(problem, FAR_MARGIN if margin is None else margin)
     if rows.size == 0:
         return rows
     g = np.asarray(problem.constraint_function(w0, params)).ravel()[rows]
     lo, hi = lbg[rows], ubg[rows]
     bounded = np.isfinite(lo) | np.isfinite(hi)
     slack = np.minimum(g - lo, hi - g)  # inf where a side is open
-    return rows[bounded & (slack > margin)]
+    return rows[bounded & (slack > margins)]
 
 
 def left_out(lbg: np.ndarray, ubg: np.ndarray, rows: np.ndarray
