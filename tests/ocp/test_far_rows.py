@@ -1,4 +1,5 @@
-"""Body-outline rows far from binding are left out of warm stages and checked at their end."""
+"""Rows far from binding (body outline, strength) are left out of warm stages and checked
+at their end."""
 
 import numpy as np
 import pytest
@@ -29,23 +30,29 @@ def _recording(monkeypatch) -> list[np.ndarray]:
     return seen
 
 
-def test_the_rows_left_out_are_body_outline_rows_with_more_slack_than_the_margin(
+def test_the_rows_left_out_are_body_outline_and_strength_rows_with_more_slack_than_their_margin(
         warm_stage_inputs):
     run, problem, ws = warm_stage_inputs
     lbg, ubg = problem.bounds(run.subject, ws.schedule)
     rows = far_rows.far_rows(problem, ws.w, run.params, lbg, ubg)
-    candidates = far_rows.candidate_rows(problem)
+    candidates, margins = far_rows.candidate_rows(problem)
     groups = problem.row_table()["group"]
     assert set(groups[rows]) <= set(far_rows.FAR_GROUPS)
     assert "layout.box_head" not in far_rows.FAR_GROUPS
     g = np.asarray(problem.constraint_function(ws.w, run.params)).ravel()
     slack = np.minimum(g - lbg, ubg - g)
-    assert np.all(slack[rows] > far_rows.FAR_MARGIN)
+    margin_of = dict(zip(candidates, margins, strict=True))
+    assert all(slack[r] > margin_of[r] for r in rows)
     kept = np.setdiff1d(candidates, rows)
     bounded = np.isfinite(lbg[kept]) | np.isfinite(ubg[kept])
-    assert np.all(slack[kept][bounded] <= far_rows.FAR_MARGIN)
-    # Most of them: the box stays well clear of the trunk, thighs and shins.
-    assert rows.size > 0.8 * candidates.size
+    assert all(slack[r] <= margin_of[r] for r in kept[bounded])
+    # The box stays well clear of the trunk, thighs and shins; of the strength
+    # rows at least those of the direction a joint is not loaded in are left out.
+    body = np.isin(groups[candidates], ["layout.box_trunk", "layout.box_thigh",
+                                        "layout.box_shin"])
+    assert np.isin(candidates[body], rows).mean() > 0.8
+    strength = candidates[groups[candidates] == "kinetic.strength"]
+    assert np.isin(strength, rows).mean() >= 0.5
 
 
 def test_a_warm_stage_without_the_far_rows_reaches_the_same_optimum_meeting_all_of_them(
@@ -54,7 +61,7 @@ def test_a_warm_stage_without_the_far_rows_reaches_the_same_optimum_meeting_all_
     seen = _recording(monkeypatch)
     short = run.run("warm", problem, ws.w, ws.schedule, warm=True)
     assert seen and seen[-1].size > 0
-    monkeypatch.setattr(far_rows, "FAR_GROUPS", ())
+    monkeypatch.setattr(far_rows, "FAR_GROUPS", {})
     full = run.run("warm", problem, ws.w, ws.schedule, warm=True)
     assert short.success and full.success
     assert seen[-1].size == 0
@@ -84,3 +91,10 @@ def test_a_left_out_row_broken_at_the_end_sends_the_stage_again_with_every_row(
     assert "rows left out are broken" in run.stats[before].return_status
     assert stage.stats.name == "warm-all-rows" and stage.success
     assert calls == [calls[0]]  # the second stage left nothing out
+
+
+def test_a_stage_without_a_rule_leaves_nothing_out(warm_stage_inputs, monkeypatch):
+    run, problem, ws = warm_stage_inputs
+    seen = _recording(monkeypatch)
+    run.run("without", problem, ws.w, ws.schedule, warm=True, relax=("balance.stability",))
+    assert seen == []
