@@ -79,9 +79,9 @@ def test_a_left_out_row_broken_at_the_end_sends_the_stage_again_with_every_row(
     check = far_rows.broken
     calls = []
 
-    def first_call_broken(problem, w, params, lbg, ubg, rows):
+    def first_call_broken(g, lbg, ubg, rows):
         calls.append(rows.size)
-        return rows[:3] if len(calls) == 1 else check(problem, w, params, lbg, ubg, rows)
+        return rows[:3] if len(calls) == 1 else check(g, lbg, ubg, rows)
 
     monkeypatch.setattr(far_rows, "broken", first_call_broken)
     before = len(run.stats)

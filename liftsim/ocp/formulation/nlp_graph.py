@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from liftsim.ocp.backend.oracle import NlpDerivatives, Placement, place_sum
+from liftsim.ocp.backend.oracle import NlpDerivatives, Placement, place_blocks, place_sum
 
 
 @dataclass(frozen=True)
@@ -126,8 +126,8 @@ def nlp_graph(kernel: dict, lay: Layout, n_params: int) -> tuple[dict, NlpDeriva
     grad_lag = (place_sum([Placement(gz, k["hess"].sparsity_out(1), at_z),
                            Placement(gz_last, kl["hess"].sparsity_out(1), [(lay.z0(n), 0)])],
                           (lay.nw, 1))
-                + place_sum([Placement(lam_body[:lay.nx, :], ca.Sparsity.dense(lay.nx, 1),
-                                       [(lay.z0(i + 1), 0) for i in range(n)])], (lay.nw, 1)))
+                + place_blocks(lam_body[:lay.nx, :], ca.Sparsity.dense(lay.nx, 1),
+                               [(lay.z0(i + 1), 0) for i in range(n)], (lay.nw, 1)))
     return ({"x": w, "p": p, "f": f, "g": g},
             NlpDerivatives(lam_f, lam_g, grad_f, jac_g, ca.triu(hess), grad_p,
                            grad_lag=grad_lag, hess_full=hess, g_with_jac=g_with_jac))

@@ -106,11 +106,14 @@ def left_out(lbg: np.ndarray, ubg: np.ndarray, rows: np.ndarray
     return lbg, ubg
 
 
-def broken(problem: StageProblem, w: np.ndarray, params: np.ndarray, lbg: np.ndarray,
-           ubg: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """The left-out ``rows`` that ``w`` violates by more than :data:`FAR_TOLERANCE`."""
-    if rows.size == 0:
-        return rows
-    g = np.asarray(problem.constraint_function(w, params)).ravel()[rows]
-    over = np.maximum(lbg[rows] - g, g - ubg[rows])
+def broken(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """The left-out ``rows`` that the row values ``g`` violate by more than :data:`FAR_TOLERANCE`.
+
+    Args:
+        g: the whole constraint vector at the stage's answer
+        lbg: the problem's own lower bounds of the rows
+        ubg: the problem's own upper bounds of the rows
+        rows: the rows the stage left out
+    """
+    over = np.maximum(lbg[rows] - g[rows], g[rows] - ubg[rows])
     return rows[over > FAR_TOLERANCE]

@@ -418,6 +418,11 @@ class StageRunner:
                counted: float | None = None, extra_build: float = 0.0) -> SolvedStage:
         """The solved stage of ``call``, its statistics recorded.
 
+        When a row the stage left out (:mod:`~liftsim.ocp.strategy.far_rows`) is
+        broken at its answer, the stage runs again from there with every row,
+        here, so that every path that ends a stage (in process or forked) does so,
+        and that run's stage is returned.
+
         Args:
             call: the stage as :meth:`prepare` made it
             sol: the solver's outputs (``x``, ``f``, ``lam_g``, ``lam_x``)
@@ -434,12 +439,15 @@ class StageRunner:
             self._measured(problem, elapsed, iterations(raw))
         status, message = status_of(raw, call.max_iterations)
         w = np.array(sol["x"]).ravel()
-        broken = (far_rows.broken(problem, w, self.params, lbg, ubg, call.left_out)
-                  if status == "success" and call.left_out is not None else np.zeros(0))
+        # The rows at the answer, once: for the rows left out and for every bound.
+        g = (np.array(problem.constraint_function(w, self.params)).ravel()
+             if status == "success" else None)
+        broken = (far_rows.broken(g, lbg, ubg, call.left_out)
+                  if g is not None and call.left_out is not None else np.zeros(0))
         if broken.size:
             message += f" (but {broken.size} rows left out are broken: solved again with them)"
-        elif (status == "success"
-                and largest_violation(problem, w, self.params, lbx, ubx, lbg, ubg) > 1e-5):
+        elif (g is not None
+                and largest_violation(problem, w, self.params, lbx, ubx, lbg, ubg, g) > 1e-5):
             status, message = "solver_error", message + " (but constraints violated)"
         stats = StageStats(name=call.name, return_status=message, status=status,
                            iterations=iterations(raw),
@@ -489,10 +497,14 @@ class StageRunner:
 
 
 def largest_violation(problem: StageProblem, w: np.ndarray, params: np.ndarray,
-                      lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray
-                      ) -> float:
-    """The largest violation of the variable bounds and the rows' bounds at ``w``."""
-    g = np.array(problem.constraint_function(w, params)).ravel()
+                      lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
+                      g: np.ndarray | None = None) -> float:
+    """The largest violation of the variable bounds and the rows' bounds at ``w``.
+
+    ``g``: the rows' values at ``w``, when the caller has them already.
+    """
+    if g is None:
+        g = np.array(problem.constraint_function(w, params)).ravel()
     return float(max(0.0, np.max(lbg - g), np.max(g - ubg), np.max(lbx - w), np.max(w - ubx)))
 
 
