@@ -33,8 +33,9 @@ from liftsim.solution import Solution
 from liftsim.subject import Subject
 from liftsim.task import Task
 
-#: Iterations of the last resort, IPOPT on the stage fatrop failed: 60-85 ms each,
-#: and the runs that failed went on to "infeasible" after 250-990.
+#: Iterations of the last resort of a solve without atlas starts, IPOPT on the
+#: coarse stage fatrop failed: 60-85 ms each, and the runs that failed went on
+#: to "infeasible" after 250-990.
 IPOPT_BUDGET = 150
 #: Share of ``options.time_limit`` kept for the diagnosis. Across the population
 #: benchmark (10 s limit, 200 draws) every solved lift was solved within 4.4 s of
@@ -249,9 +250,13 @@ def _search(run: StageRunner, dynamics: Dynamics,
         cold = cold_stages(run, dynamics, fallback=False)
         if result is None or cold.success or cold.solver == "fatrop":
             result = cold
-    if result.ipopt_may_help and not run.out_of_time() and not use_atlas:
-        # Only on the coarse grid (IPOPT costs 5-10 fatrop iterations per iteration);
-        # on the fine grid a failed solve goes on to find the blocking rule instead.
+    if (result.ipopt_may_help and not run.out_of_time() and not use_atlas
+            and options.atlas_starts == 0):
+        # Only on the coarse grid (IPOPT costs 5-10 fatrop iterations per iteration),
+        # and only when no atlas start follows: in 22 runs of the population
+        # benchmark none of the ~160 retries after atlas starts solved, at 0.8-1.7 s
+        # each, all on lifts then answered infeasible. On the fine grid a failed
+        # solve goes on to find the blocking rule instead.
         result = run.ipopt_retry(result, IPOPT_BUDGET)
     return result, origin, False
 

@@ -40,9 +40,9 @@ The stages live in :mod:`~liftsim.ocp.strategy.warm` (from a known motion),
 ``options.time_limit`` after every stage, and with a limit the search for a
 solution leaves :data:`~liftsim.ocp.strategy.search.DIAGNOSIS_SHARE` of it to the diagnosis.
 
-Every stage runs with ``options.solver`` (fatrop by default); on the coarse
-grid a stage fatrop fails is solved again by IPOPT (``<stage>-ipopt``)
-(:mod:`liftsim.ocp.strategy.stages`). Tasks that no motion can solve are refused before
+Every stage runs with ``options.solver`` (fatrop by default); without atlas
+starts (``options.atlas_starts`` 0), a coarse-grid stage fatrop fails is solved
+again by IPOPT (``<stage>-ipopt``) (:mod:`liftsim.ocp.strategy.stages`). Tasks that no motion can solve are refused before
 any of this (:mod:`liftsim.ocp.formulation.preflight`).
 """
 
