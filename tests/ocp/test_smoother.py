@@ -151,3 +151,28 @@ def test_a_smoothed_answer_carries_the_users_time_limit(paper_scenario, first_an
     assert sol.success and sol.extra["smoothing_raised"]["factor"] == 1.5
     assert sol.options.time_limit == 30.0
     assert sol.options.jerk_weight == 1.5 * sc.options.jerk_weight
+
+
+def test_a_lift_no_raise_smooths_is_solved_without_the_box_path_term(chattering, monkeypatch):
+    """With the box-path term on, the last try is the term off at the user's weights."""
+    solution, solve_again, state = chattering
+    boxed = solution.replaced(options=replace(solution.options, box_path_weight=25.0))
+    monkeypatch.setattr(smoother, "smoothness",
+                        lambda s: SimpleNamespace(passed=s.options.box_path_weight == 0))
+    out = smoother.smoothed(boxed, solve_again, None)
+    w, c = boxed.options.jerk_weight, boxed.options.jerk_change_weight
+    assert [(a, b) for a, b, _ in state["calls"]] == [
+        (f * w, f * c) for f in smoother.RAISES] + [(w, c)]
+    assert out.options == replace(boxed.options, box_path_weight=0.0)
+    assert out.extra["smoothing_raised"] == {"factor": None, "tried": list(smoother.RAISES),
+                                             "effort_before": boxed.effort,
+                                             "box_path_weight": 0.0}
+    assert out.stages[-1].name.startswith("smooth-no-box-path-")
+
+
+def test_without_the_box_path_term_nothing_more_is_tried(chattering):
+    solution, solve_again, state = chattering
+    state["smooth_at"] = float("inf")
+    smoother.smoothed(solution, solve_again, None)
+    assert solution.options.box_path_weight == 0
+    assert len(state["calls"]) == len(smoother.RAISES)

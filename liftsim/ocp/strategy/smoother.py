@@ -14,12 +14,18 @@ more effort (2 times: 5.1 and 4.7 %; session 15). So a solve checks its answer
 when it chatters, raises both weights by :data:`RAISES` in turn until it does
 not; the answer says so in ``extra["smoothing_raised"]`` and its ``options``
 carry the weights it was solved with.
+
+With the box-path term on (``Options.box_path_weight``), a lift that still
+chatters after every raise is solved once more without that term, at the
+user's jerk weights: on the population benchmark at weight 25 the term left
+d045's arm moments zig-zagging (share 0.28) and d050's knee bobbing (three
+turning points) at every raise, while both are smooth without it.
 """
 
 from __future__ import annotations
 
 import time as _time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import replace
 
 from liftsim.analysis.plausibility import smoothness
@@ -55,22 +61,40 @@ def smoothed(solution: Solution, solve_again: SolveAgain, deadline: float | None
         return solution  # the paper's own criterion, without smoothing: as asked
     stages = list(solution.stages)
     tried: list[float] = []
-    for factor in RAISES:
+    for factor, changed in _tries(options):
         if deadline is not None and deadline - _time.perf_counter() < MIN_TIME_LEFT:
             break
-        weights = (options.jerk_weight * factor, options.jerk_change_weight * factor)
-        if weights[0] > MAX_JERK_WEIGHT or weights[1] > MAX_JERK_CHANGE_WEIGHT:
-            break  # beyond what Options accepts: the weights were large already
-        raised = replace(options, jerk_weight=weights[0], jerk_change_weight=weights[1])
-        again = solve_again(raised, solution)
-        tried.append(factor)
-        stages.extend(replace(st, name=f"smooth{factor:g}x-{st.name}") for st in again.stages)
+        again = solve_again(changed, solution)
+        label = "-no-box-path" if factor is None else f"{factor:g}x"
+        if factor is not None:
+            tried.append(factor)
+        stages.extend(replace(st, name=f"smooth{label}-{st.name}") for st in again.stages)
         if again.success and smoothness(again).passed:
             out = again.replaced(stages=tuple(stages))
             out.extra["smoothing_raised"] = {"factor": factor, "tried": tried,
                                              "effort_before": solution.effort}
+            if factor is None:
+                out.extra["smoothing_raised"]["box_path_weight"] = 0.0
             if "warm_start" in solution.extra:
                 out.extra["warm_start"] = solution.extra["warm_start"]
             return out
     solution.extra["smoothing_raised"] = {"factor": None, "tried": tried}
-    return solution.replaced(stages=tuple(stages)) if tried else solution
+    # (no stages added: no time was left for a re-solve)
+    return solution.replaced(stages=tuple(stages)) if len(stages) > len(solution.stages) \
+        else solution
+
+
+def _tries(options: Options) -> Iterator[tuple[float | None, Options]]:
+    """The options to solve a chattering lift again with, in turn.
+
+    Both jerk weights raised by each of :data:`RAISES` while ``Options`` accepts
+    them, then (with the box-path term on) the term off at the user's weights;
+    the factor is None for that last one.
+    """
+    for factor in RAISES:
+        weights = (options.jerk_weight * factor, options.jerk_change_weight * factor)
+        if weights[0] > MAX_JERK_WEIGHT or weights[1] > MAX_JERK_CHANGE_WEIGHT:
+            break  # beyond what Options accepts: the weights were large already
+        yield factor, replace(options, jerk_weight=weights[0], jerk_change_weight=weights[1])
+    if options.box_path_weight > 0:
+        yield None, replace(options, box_path_weight=0.0)
