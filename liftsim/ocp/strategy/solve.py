@@ -42,8 +42,9 @@ solution leaves :data:`~liftsim.ocp.strategy.search.DIAGNOSIS_SHARE` of it to th
 
 Every stage runs with ``options.solver`` (fatrop by default); without atlas
 starts (``options.atlas_starts`` 0), a coarse-grid stage fatrop fails is solved
-again by IPOPT (``<stage>-ipopt``) (:mod:`liftsim.ocp.strategy.stages`). Tasks that no motion can solve are refused before
-any of this (:mod:`liftsim.ocp.formulation.preflight`).
+again by IPOPT (``<stage>-ipopt``) (:mod:`liftsim.ocp.strategy.stages`). Tasks
+that no motion can solve are refused before any of this
+(:mod:`liftsim.ocp.formulation.preflight`).
 """
 
 from __future__ import annotations
