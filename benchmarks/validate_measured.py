@@ -82,6 +82,7 @@ from typing import Any
 
 import numpy as np
 
+import liftsim
 from liftsim.analysis.boxlifting import BoxLift, load_dataset, missing_trials
 from liftsim.analysis.boxlifting_io import read_subjects
 from liftsim.analysis.kinetics import CUTOFF_HZ, compare_kinetics, inverse_dynamics
@@ -725,7 +726,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(lifts)} lifts; table {args.table}; ROM widened to the measured extremes "
           f"+ {args.rom_margin:g} deg; N = {args.intervals}; constraints off: {off}; "
           f"continuation {args.continuation}; jerk weight {options.jerk_weight:g}, "
-          f"jerk change weight {options.jerk_change_weight:g}")
+          f"jerk change weight {options.jerk_change_weight:g}, "
+          f"box path weight {options.box_path_weight:g}; liftsim from "
+          f"{Path(liftsim.__file__).parent}")
     print(HEADER)
     ages = {}
     if args.strength == "population":

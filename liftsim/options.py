@@ -134,7 +134,8 @@ class Options:
             surface by 0.5 mm at most
             (:data:`liftsim.ocp.formulation.preflight.MOTION_CONTACT_SLACK`)
         solver: ``"fatrop"`` (structure-exploiting, the default) or ``"ipopt"``
-            (with MUMPS); IPOPT also takes over when fatrop fails
+            (with MUMPS); with ``atlas_starts`` 0, IPOPT also takes over a
+            coarse-grid stage fatrop fails
         max_iterations: iteration limit per stage
         time_limit: wall-time limit of the whole solve [s], or None for none
         tolerance: solver convergence tolerance

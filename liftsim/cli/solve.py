@@ -97,7 +97,8 @@ def register(sub: Any) -> None:
     p.add_argument("--intervals", type=int_in(4, 1000, "options.intervals"), default=None,
                    help="override options.intervals, in [4, 1000]")
     p.add_argument("--solver", choices=("fatrop", "ipopt"), default=None,
-                   help="override options.solver (fatrop falls back to IPOPT by itself)")
+                   help="override options.solver (with --warm-start cold, IPOPT also "
+                        "retries a coarse stage fatrop fails)")
     p.add_argument("--max-iterations", type=int_in(1, 100000, "options.max_iterations"),
                    default=None, help="override options.max_iterations (per stage)")
     p.add_argument("--time-limit", type=float, default=None,

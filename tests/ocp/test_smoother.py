@@ -173,6 +173,6 @@ def test_a_lift_no_raise_smooths_is_solved_without_the_box_path_term(chattering,
 def test_without_the_box_path_term_nothing_more_is_tried(chattering):
     solution, solve_again, state = chattering
     state["smooth_at"] = float("inf")
-    smoother.smoothed(solution, solve_again, None)
-    assert solution.options.box_path_weight == 0
+    plain = solution.replaced(options=replace(solution.options, box_path_weight=0.0))
+    smoother.smoothed(plain, solve_again, None)
     assert len(state["calls"]) == len(smoother.RAISES)

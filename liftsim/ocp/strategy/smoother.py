@@ -79,9 +79,9 @@ def smoothed(solution: Solution, solve_again: SolveAgain, deadline: float | None
                 out.extra["warm_start"] = solution.extra["warm_start"]
             return out
     solution.extra["smoothing_raised"] = {"factor": None, "tried": tried}
-    # (no stages added: no time was left for a re-solve)
-    return solution.replaced(stages=tuple(stages)) if len(stages) > len(solution.stages) \
-        else solution
+    if len(stages) == len(solution.stages):
+        return solution  # no time was left for a re-solve
+    return solution.replaced(stages=tuple(stages))
 
 
 def _tries(options: Options) -> Iterator[tuple[float | None, Options]]:
