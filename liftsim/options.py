@@ -173,10 +173,14 @@ class Options:
             with the effort. 0 (the default, the paper's criterion) builds no
             term. 25 is the weight validated on the measured lifts: on the 33
             squat lifts of S1 and S3-S7 the forearm's RMSE falls from 11.0 to
-            8.6 deg (r 0.69 to 0.86) and the mean from 7.90 to 7.61 deg. It is
-            not the default: on the population benchmark the solver time's
-            p95 rose from 0.92 to 1.02 s, one lift fewer solved and 3 of 145
-            failed the smoothness check (docs/population.md, session 23)
+            8.6 deg (r 0.69 to 0.86) and the mean from 7.90 to 7.61 deg. A lift
+            that still chatters after the smoother's raises is solved without
+            the term (``extra["smoothing_raised"]``). On the population
+            benchmark at 25 every lift solved at 0 solves and passes the
+            plausibility check, at a p95 of 0.60 against 0.47 s. It is not the
+            default yet: the paper lift's answer from the atlas then lands
+            5.5 % above the cold path's optimum, and a 4-interval solve of it
+            fails (docs/population.md, session 24)
         criterion: what the lift minimises: ``"effort"`` (the paper's integral
             of sum (M/S)^2), ``"torque"`` (integral of sum M^2 / (m g h)^2),
             ``"jerk"`` (integral of sum jerk^2 / (1000 rad/s^3)^2), ``"power"``
