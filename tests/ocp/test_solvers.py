@@ -206,3 +206,20 @@ def test_only_a_stage_that_continues_a_found_motion_gets_the_acceptable_toleranc
     assert "fatrop.tol_acceptable" not in solver_options(options, "fatrop", warm=True)
     assert not any("acceptable_tol" in k or "tol_acceptable" in k
                    for k in solver_options(options, "ipopt", acceptable=True))
+
+
+@pytest.mark.parametrize("atlas_starts", [0, 1])
+def test_ipopt_retries_a_failed_coarse_stage_only_when_no_atlas_start_follows(atlas_starts):
+    """A coarse stage fatrop fails goes to IPOPT on the cold path alone.
+
+    After atlas starts, none of ~160 such retries in 22 population runs solved
+    (session 24). Three iterations per stage make every fatrop stage fail.
+    """
+    sc = load_scenario(PAPER_TOML)
+    options = replace(sc.options, intervals=N, coarse_intervals=10, max_iterations=3,
+                      atlas_starts=atlas_starts, lift_time_ladder=False)
+    sol = solve(sc.subject, sc.task, options)
+    names = [s.name for s in sol.stages]
+    assert not sol.success and any(n.startswith("coarse-") for n in names), names
+    retried = [n for n in names if n.startswith("coarse-") and n.endswith("-ipopt")]
+    assert bool(retried) == (atlas_starts == 0), names
