@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from population_worker import OPTIONS_ENV
 
 from liftsim.sweep.population import Draw, pair_verdict
 
@@ -151,16 +152,20 @@ def plausibility(solution: Path, urdf: Path) -> dict[str, Any] | None:
 
 
 def run_case(draw: Draw, tree: Tree, out: Path, time_limit: float, hard_limit: float,
-             cache_dir: Path | None = None, folder: Path | None = None) -> dict[str, Any]:
+             cache_dir: Path | None = None, folder: Path | None = None,
+             options: dict[str, Any] | None = None) -> dict[str, Any]:
     """Solve one draw in a fresh process of one tree; the record to store.
 
-    ``time_limit`` 0 means none; ``folder`` defaults to ``out/<tree>/<id>``.
+    ``time_limit`` 0 means none; ``folder`` defaults to ``out/<tree>/<id>``;
+    ``options`` adds ``Options`` fields to those of ``--option``.
     """
     folder = folder or out / tree.name / draw.id
     folder.mkdir(parents=True, exist_ok=True)
     case = folder / "case.json"
     case.write_text(json.dumps({"id": draw.id, "inputs": draw.inputs()}, indent=1))
     env = dict(os.environ, PYTHONPATH=str(tree.path))
+    if options:
+        env[OPTIONS_ENV] = json.dumps(json.loads(env.get(OPTIONS_ENV) or "{}") | options)
     if cache_dir is not None:
         env["LIFTSIM_CACHE_DIR"] = str(cache_dir / tree.name)
     code, output, wall, waited = _run(
@@ -215,16 +220,21 @@ def warm_up(draws: Sequence[Draw], trees: Sequence[Tree], out: Path,
     liftsim compiles a problem shape's kernels once (a minute or more each) and the
     time limit runs during the build, so on an empty cache the first lifts would
     stop at the limit for that alone. A user's cache is warm after the first lifts;
-    these records go to ``warmup.jsonl``, not into the statistics.
+    these records go to ``warmup.jsonl``, not into the statistics. Each draw is
+    also solved without atlas starts, which builds the coarse pass's shapes: the
+    lifts that reach it are rare, and three lifts of session 24's runs built
+    them inside their solve and stopped at the limit for that alone.
     """
     for t in trees:
         for d in draws:
-            record = run_case(d, t, out, 0.0, 3600.0, cache_dir,
-                              folder=out / t.name / "warmup" / d.id)
-            with (out / t.name / "warmup.jsonl").open("a") as fh:
-                fh.write(json.dumps(record) + "\n")
-            build = record.get("build_time_s", 0.0)
-            echo(f"[warm-up] {t.name:8s} {_line(record)}  build {build:.0f} s")
+            for suffix, options in (("", None), ("-cold", {"atlas_starts": 0})):
+                record = run_case(d, t, out, 0.0, 3600.0, cache_dir,
+                                  folder=out / t.name / "warmup" / f"{d.id}{suffix}",
+                                  options=options)
+                with (out / t.name / "warmup.jsonl").open("a") as fh:
+                    fh.write(json.dumps(record) + "\n")
+                build = record.get("build_time_s", 0.0)
+                echo(f"[warm-up{suffix}] {t.name:8s} {_line(record)}  build {build:.0f} s")
 
 
 def run_all(draws: Sequence[Draw], trees: Sequence[Tree], out: Path, time_limit: float,
